@@ -76,7 +76,7 @@ def aggregation_matrix(inverse: np.ndarray, n_unique: int) -> sps.csr_matrix:
 
 def pairwise_sums(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Exponents of all products ``a[i] * b[j]``, row ``i * len(b) + j``."""
-    return (a[:, None, :] + b[None, :, :]).reshape(-1, a.shape[1])
+    return (a[:, None, :] + b[None, :, :]).reshape(a.shape[0] * b.shape[0], a.shape[1])
 
 
 def monomials_up_to(nvars: int, degree: int, min_degree: int = 0) -> np.ndarray:

@@ -25,6 +25,18 @@ class PolynomialMatrix:
     __array_ufunc__ = None  # numpy must defer ``ndarray @ poly`` to our reflected operators
     _op_priority = 10001.0  # sympy defers to our reflected operators too
 
+    def __new__(cls, *args, **kwargs):
+        # ``PolynomialMatrix(vars, exps, 1-D coefficients)`` is a scalar: make it a Polynomial, so
+        # that ``isinstance(p, Polynomial)`` and ``p.is_scalar`` always agree.
+        if cls is PolynomialMatrix:
+            coefficients = args[2] if len(args) > 2 else kwargs.get("coefficients")
+            try:
+                if coefficients is not None and np.ndim(coefficients) == 1:
+                    cls = Polynomial
+            except ValueError:  # ragged input: let __init__ report it
+                pass
+        return super().__new__(cls)
+
     def __init__(
         self,
         variables: Sequence[str],
@@ -44,6 +56,11 @@ class PolynomialMatrix:
             )
         if coefs.ndim not in (1, 3):
             raise ShapeError(f"coefficients must be (T,) or (T, r, c), got {coefs.shape}")
+        if coefs.ndim != 1 and isinstance(self, Polynomial):
+            raise ShapeError(
+                f"a Polynomial is scalar (coefficients (T,)), got {coefs.shape}; "
+                "use PolynomialMatrix for matrices"
+            )
         if not np.all(np.isfinite(coefs)):
             raise PolynomialError("polynomial coefficients must be finite")
         if not canonical:
@@ -135,9 +152,13 @@ class PolynomialMatrix:
         exps = mono.remap_columns(
             self.exponents[:, keep], tuple(self.variables[j] for j in keep), variables
         )
-        # rows stay distinct and non-zero, but re-ordering variables changes the graded order
-        order = mono.graded_order(exps)
-        return _make(variables, exps[order], self.coefficients[order], canonical=True)
+        coefs = self.coefficients
+        position = [variables.index(self.variables[j]) for j in keep]
+        if any(a > b for a, b in zip(position, position[1:])):
+            # rows stay distinct and non-zero, but re-ordering variables changes the graded order
+            order = mono.graded_order(exps)
+            exps, coefs = exps[order], coefs[order]
+        return _make(variables, exps, coefs, canonical=True)
 
     def _aligned(self, other: "PolynomialMatrix"):
         names = mono.merge_variables(self.variables, other.variables)
@@ -185,9 +206,9 @@ class PolynomialMatrix:
         if a.is_scalar and b.is_scalar:
             coefs = np.multiply.outer(ca, cb).reshape(-1)
         elif a.is_scalar:
-            coefs = (ca[:, None, None, None] * cb[None]).reshape((-1,) + cb.shape[1:])
+            coefs = (ca[:, None, None, None] * cb[None]).reshape((exps.shape[0],) + cb.shape[1:])
         else:
-            coefs = (ca[:, None] * cb[None, :, None, None]).reshape((-1,) + ca.shape[1:])
+            coefs = (ca[:, None] * cb[None, :, None, None]).reshape((exps.shape[0],) + ca.shape[1:])
         return _make(names, exps, coefs)
 
     __rmul__ = __mul__
@@ -263,7 +284,9 @@ class PolynomialMatrix:
         for name, value in replacements.items():
             value = _coerce(value, ())
             if value is NotImplemented or not value.is_scalar:
-                raise ShapeError(f"{str(name)!r} must be replaced by a scalar polynomial or a number")
+                raise ShapeError(
+                    f"{str(name)!r} must be replaced by a scalar polynomial or a number"
+                )
             values[str(name)] = value
         targets = [v for v in self.variables if v in values]
         if not targets:
@@ -373,6 +396,8 @@ class Polynomial(PolynomialMatrix):
 
 def format_polynomial(p: PolynomialMatrix, precision: int = 6) -> str:
     """Human-readable ``3*x^2*y - 0.5`` form of a scalar polynomial."""
+    if not p.is_scalar:
+        raise ShapeError("format_polynomial needs a scalar polynomial; format entries one by one")
     if p.n_terms == 0:
         return "0"
     parts = []
@@ -447,4 +472,4 @@ def _matmul(a: PolynomialMatrix, b: PolynomialMatrix) -> PolynomialMatrix:
     a, b, names = a._aligned(b)
     exps = mono.pairwise_sums(a.exponents, b.exponents)
     coefs = np.einsum("ark,bkc->abrc", a.coefficients, b.coefficients, optimize=True)
-    return _make(names, exps, coefs.reshape((-1, a.shape[0], b.shape[1])))
+    return _make(names, exps, coefs.reshape((exps.shape[0], a.shape[0], b.shape[1])))

@@ -2,16 +2,21 @@
 
 from __future__ import annotations
 
+import math
 from typing import Sequence
 
 import numpy as np
 import sympy as sp
 
-from .errors import NotPolynomialError, VariableError
+from .errors import NotPolynomialError, PolynomialError, ShapeError, VariableError
 from .polynomial import Polynomial, PolynomialMatrix
 
 
 def _symbols(variables: Sequence) -> tuple[sp.Symbol, ...]:
+    if isinstance(variables, str):
+        raise VariableError(
+            f"variables must be a sequence of Symbols or names, not the string {variables!r}"
+        )
     out = []
     for v in variables:
         if isinstance(v, sp.Symbol):
@@ -24,8 +29,12 @@ def _symbols(variables: Sequence) -> tuple[sp.Symbol, ...]:
 
 
 def _entry_terms(expr, gens: tuple[sp.Symbol, ...], where: str):
-    if isinstance(expr, (int, float, np.integer, np.floating)) and not isinstance(expr, bool):
-        expr = sp.Float(float(expr)) if float(expr) != int(expr) else sp.Integer(int(expr))
+    if isinstance(expr, (int, np.integer)) and not isinstance(expr, (bool, np.bool_)):
+        expr = sp.Integer(int(expr))
+    elif isinstance(expr, (float, np.floating)):
+        if not math.isfinite(float(expr)):
+            raise PolynomialError(f"{where}: coefficient {float(expr)} is not finite")
+        expr = sp.Float(float(expr))
     elif not isinstance(expr, sp.Basic):
         raise NotPolynomialError(
             f"{where}: expected a sympy expression or a number, got {type(expr).__name__}; "
@@ -33,18 +42,48 @@ def _entry_terms(expr, gens: tuple[sp.Symbol, ...], where: str):
         )
     if expr == 0:
         return [], []
+    # Variables are names: a symbol named like a variable but with other assumptions is it.
+    by_name = {g.name: g for g in gens}
+    rename = {
+        s: by_name[s.name]
+        for s in expr.free_symbols
+        if isinstance(s, sp.Symbol) and not isinstance(s, sp.Dummy)
+        and s.name in by_name and s != by_name[s.name]
+    }
+    if rename:
+        expr = expr.xreplace(rename)
+    # x**2.0 is x**2: integer-valued float exponents (e.g. from nsimplify or parsing "x^2.0")
+    if any(_integral_float_power(e) for e in expr.atoms(sp.Pow)):
+        expr = expr.replace(_integral_float_power, lambda e: sp.Pow(e.base, int(e.exp)))
     poly = expr.as_poly(*gens) if gens else None
     if poly is None:
         if not expr.free_symbols and expr.is_number:
-            return [tuple()], [float(expr)]
+            return [tuple()], [_real(expr, expr, where)]
         _raise_not_polynomial(expr, gens, where)
     exps, coefs = [], []
     for monom, coeff in poly.terms():
         if not coeff.is_number:
             _raise_not_polynomial(expr, gens, where)
         exps.append(monom)
-        coefs.append(float(coeff))
+        coefs.append(_real(coeff, sp.Mul(coeff, *[g**e for g, e in zip(gens, monom)]), where))
     return exps, coefs
+
+
+def _integral_float_power(e) -> bool:
+    return e.is_Pow and e.exp.is_Float and float(e.exp) >= 0 and float(e.exp).is_integer()
+
+
+def _real(coeff, term, where: str) -> float:
+    """``coeff`` as a finite float, or an error naming ``term``."""
+    try:
+        value = float(coeff)
+    except (TypeError, ValueError):
+        raise NotPolynomialError(
+            f"{where}: term {term} has coefficient {coeff}, which is not a real number"
+        ) from None
+    if not math.isfinite(value):
+        raise PolynomialError(f"{where}: the coefficient of term {term} is not finite")
+    return value
 
 
 def _raise_not_polynomial(expr, gens, where: str):
@@ -71,16 +110,18 @@ def from_sympy(expr, variables: Sequence) -> PolynomialMatrix:
     """
     gens = _symbols(variables)
     names = tuple(str(g) for g in gens)
+    if len(set(names)) != len(names):
+        raise VariableError(f"duplicate variable names in {names}")
     nv = len(gens)
     if isinstance(expr, (sp.MatrixBase, np.ndarray)) or (
         isinstance(expr, (list, tuple)) and expr and isinstance(expr[0], (list, tuple))
     ):
-        mat = sp.Matrix(expr)
-        rows, cols = mat.shape
+        grid = _grid(expr)
+        rows, cols = len(grid), len(grid[0]) if grid else 0
         all_exps, all_coefs, idx = [], [], []
         for i in range(rows):
             for j in range(cols):
-                e, c = _entry_terms(mat[i, j], gens, f"entry ({i}, {j})")
+                e, c = _entry_terms(grid[i][j], gens, f"entry ({i}, {j})")
                 all_exps.extend(e)
                 all_coefs.extend(c)
                 idx.extend([(i, j)] * len(e))
@@ -98,11 +139,28 @@ def from_sympy(expr, variables: Sequence) -> PolynomialMatrix:
     return Polynomial(names, arr, np.array(coefs, dtype=float))
 
 
+def _grid(expr) -> list[list]:
+    """Entries of a matrix-like ``expr`` as rows, without sympifying them (no strings parsed)."""
+    if isinstance(expr, sp.MatrixBase):
+        return [[expr[i, j] for j in range(expr.cols)] for i in range(expr.rows)]
+    if isinstance(expr, np.ndarray):
+        if expr.ndim == 1:
+            expr = expr.reshape(-1, 1)
+        if expr.ndim != 2:
+            raise ShapeError(f"a polynomial matrix must be 2-D, got an array of shape {expr.shape}")
+        return [list(row) for row in expr]
+    if any(not isinstance(row, (list, tuple)) for row in expr) or len({len(r) for r in expr}) != 1:
+        raise ShapeError("a nested list must be a list of rows of equal length")
+    return [list(row) for row in expr]
+
+
 def to_sympy(p: PolynomialMatrix, symbols: Sequence | None = None):
     """The sympy expression (or Matrix) of ``p``; ``symbols`` default to plain Symbols by name."""
     gens = _symbols(symbols) if symbols is not None else tuple(sp.Symbol(v) for v in p.variables)
     if len(gens) != len(p.variables):
         raise VariableError(f"need {len(p.variables)} symbols, got {len(gens)}")
+    if len(set(gens)) != len(gens):
+        raise VariableError(f"duplicate symbols in {gens}")
     monos = [sp.Mul(*[g**int(e) for g, e in zip(gens, row)]) for row in p.exponents]
 
     def entry(coefs: np.ndarray):

@@ -16,7 +16,7 @@ import sympy as sp
 
 from ..poly import PolynomialMatrix, from_sympy
 from ..poly import monomials as mono
-from ..poly.errors import ShapeError
+from ..poly.errors import ShapeError, VariableError
 from .errors import MSG_NOT_AFFINE, ForeignVariableError, NotAffineError
 
 
@@ -97,6 +97,7 @@ class AffineExpr:
             (flat, (np.arange(flat.size), np.zeros(flat.size, dtype=np.int64))),
             shape=(flat.size, n_cols),
         )
+        L.eliminate_zeros()  # zero entries of a matrix are structurally absent (Newton polytope)
         return cls(p.variables, p.exponents, p.shape, L)
 
     def value(self, z_full: np.ndarray) -> PolynomialMatrix:
@@ -122,7 +123,7 @@ class AffineExpr:
             return self
         L = self.L.copy()
         L.resize((L.shape[0], n_cols))
-        return AffineExpr(self.variables, self.exponents, self.shape, L, self.program_id)
+        return AffineExpr(self.variables, self.exponents, self.shape, L, self.program_id, self.name)
 
     def _program(self, other) -> int | None:
         a, b = self.program_id, getattr(other, "program_id", None)
@@ -198,6 +199,8 @@ class AffineExpr:
         return _linear_product(known, self, "@", left=False)
 
     def __rmatmul__(self, other):
+        if isinstance(other, np.ndarray) and other.ndim == 1:
+            other = other.reshape(1, -1)  # a vector on the left is a row (on the right, a column)
         known = _known(other, self.variables)
         if known is NotImplemented:
             return NotImplemented
@@ -297,13 +300,20 @@ def _known(value, variables):
         if value.dtype.kind in "fiu":
             return PolynomialMatrix.constant(value.astype(float))
         return NotImplemented
-    if isinstance(value, sp.MatrixBase):
-        names = mono.merge_variables(tuple(variables), _sympy_names(value))
-        return from_sympy(value, names)
-    if isinstance(value, sp.Expr):
-        names = mono.merge_variables(tuple(variables), _sympy_names(value))
-        return from_sympy(value, names)
+    if isinstance(value, (sp.MatrixBase, sp.Expr)):
+        return from_sympy(value, _generators(value, variables))
     return NotImplemented
+
+
+def _generators(value, variables) -> list:
+    """Variables by name, using the expression's own Symbol objects (assumptions and all)."""
+    by_name: dict[str, sp.Symbol] = {}
+    for sym in value.free_symbols:
+        if str(sym) in by_name and by_name[str(sym)] != sym:
+            raise VariableError(f"two different symbols are both named {str(sym)!r}")
+        by_name[str(sym)] = sym
+    names = mono.merge_variables(tuple(str(v) for v in variables), _sympy_names(value))
+    return [by_name.get(n, n) for n in names]
 
 
 def _align(a: AffineExpr, b: AffineExpr):

@@ -11,6 +11,8 @@ vector ``z`` plus PSD blocks; :mod:`.compile` hands that system to cvxpy.
 
 from __future__ import annotations
 
+import contextlib
+import functools
 import itertools
 from typing import Sequence
 
@@ -28,6 +30,17 @@ from .gram import gram_expression, upper_index
 from .sets import SemialgebraicSet
 
 _ids = itertools.count(1)
+
+
+def _atomic(method):
+    """Run a constraint-adding method so that an error leaves the program as it was."""
+
+    @functools.wraps(method)
+    def wrapper(self, *args, **kwargs):
+        with self._transaction():
+            return method(self, *args, **kwargs)
+
+    return wrapper
 
 
 class SOSProgram:
@@ -60,6 +73,19 @@ class SOSProgram:
             raise SOSError(f"a decision variable named {name!r} already exists; pick another name")
         self._names.add(name)
         return name
+
+    @contextlib.contextmanager
+    def _transaction(self):
+        """Undo every block, column, row and name added inside the block if it raises."""
+        saved = (self.n_cols, len(self.free_blocks), len(self.psd_blocks), len(self.sos_constraints),
+                 len(self._eq_rows), self._n_eq, len(self._ineq_rows), set(self._names))
+        try:
+            yield
+        except BaseException:
+            (self.n_cols, n_free, n_psd, n_sos, n_rows, self._n_eq, n_ineq, self._names) = saved
+            del self.free_blocks[n_free:], self.psd_blocks[n_psd:], self.sos_constraints[n_sos:]
+            del self._eq_rows[n_rows:], self._eq_labels[n_rows:], self._ineq_rows[n_ineq:]
+            raise
 
     def _free(self, name: str, n: int) -> int:
         start = self.n_cols
@@ -141,7 +167,8 @@ class SOSProgram:
 
     def _new_psd(self, name: str, k: int, basis: MonomialBasis | None) -> PSDBlock:
         block = PSDBlock(name, self.n_cols, k, basis)
-        self.psd_blocks.append(block)
+        if k:  # an empty Gram matrix (e.g. for the zero polynomial) has no unknowns to solve for
+            self.psd_blocks.append(block)
         self.n_cols += block.n_cols
         return block
 
@@ -206,6 +233,7 @@ class SOSProgram:
             return self.add_inequality(constraint.expr)
         return self.add_equality(constraint.expr)
 
+    @_atomic
     def add_psd(self, M, name: str | None = None) -> PSDBlock:
         """``M ⪰ 0`` for a symmetric matrix expression free of indeterminates."""
         name = self._claim(name or f"psd{len(self.psd_blocks)}")
@@ -239,13 +267,14 @@ class SOSProgram:
         _check_symmetric(e, name)
         return self._add_sos(e, on, multiplier_degree, name, matrix=True)
 
+    @_atomic
     def _add_sos(self, e: AffineExpr, on, multiplier_degree, name, matrix: bool) -> SOSConstraint:
         self._claim(name)
         r = e.shape[0]
         deg = e.degree()
         g_list, h_list = on.polynomials(self.variables) if on is not None else ([], [])
         top = max([deg] + [g.degree() for g in g_list] + [h.degree() for h in h_list])
-        if on is None and deg % 2 == 1:
+        if on is None and deg >= 0 and deg % 2 == 1:
             raise DegreeError(
                 f"{name}: degree {deg} is odd, so it cannot be a sum of squares "
                 f"(odd leading term {_leading_odd_term(e)}); add a set with on=... or fix the degree"
@@ -337,7 +366,7 @@ def _require_constant(e: AffineExpr, where: str, instead: str) -> None:
     dep = e.support_terms() & np.any(e.exponents != 0, axis=1)
     if np.any(dep):
         t = e.exponents[np.nonzero(dep)[0][0]]
-        m = "*".join(f"{v}^{k}" for v, k in zip(e.variables, t) if k)
+        m = _monomial_text(e.variables, t)
         raise SOSError(f"{where} must not depend on the indeterminates (it has a term in {m}); use {instead}")
 
 
@@ -382,4 +411,8 @@ def _leading_odd_term(e: AffineExpr) -> str:
     sup = e.support_terms()
     degs = e.exponents.sum(axis=1)
     idx = np.nonzero(sup & (degs == degs[sup].max()))[0][0]
-    return "*".join(f"{v}^{k}" if k > 1 else v for v, k in zip(e.variables, e.exponents[idx]) if k)
+    return _monomial_text(e.variables, e.exponents[idx])
+
+
+def _monomial_text(variables, exponents) -> str:
+    return "*".join(f"{v}^{k}" if k > 1 else v for v, k in zip(variables, exponents) if k) or "1"

@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 from typing import Sequence
 
 from ..poly import PolynomialMatrix
+from ..poly.errors import VariableError
 from .errors import SOSError
 from .expression import as_expr
 
@@ -31,6 +32,14 @@ class SemialgebraicSet:
                 e = as_expr(g, variables)
                 if e is NotImplemented:
                     raise SOSError(f"{label}[{i}] = {g!r} is not a polynomial expression")
+                names = tuple(str(v) for v in variables)
+                extra = [v for j, v in enumerate(e.variables)
+                         if v not in names and e.exponents[:, j].any()]
+                if extra:
+                    raise VariableError(
+                        f"{label}[{i}] = {g} uses {extra}, which are not indeterminates of the "
+                        f"program {names}"
+                    )
                 if not e.is_constant_in_decisions():
                     raise SOSError(f"{label}[{i}] contains decision variables; a set must be fixed")
                 if not e.is_scalar:

@@ -53,7 +53,7 @@ def _run(prog, solver: str, scaling_mode: str, preconditioner, verbose: bool, op
     opts = {**DEFAULT_OPTIONS.get(solver, {}), **(options or {})}
     t2 = t3 = t1
     try:
-        data, chain, inverse = problem.get_problem_data(solver, solver_opts=opts)
+        data, chain, inverse = problem.get_problem_data(solver, solver_opts=opts, canon_backend="SCIPY")
         t2 = time.perf_counter()
         raw = chain.solve_via_data(problem, data, warm_start=False, verbose=verbose, solver_opts=opts)
         t3 = time.perf_counter()

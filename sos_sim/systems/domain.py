@@ -18,6 +18,11 @@ from .errors import DomainError, ExpressionError
 from .parse import FreeNames, expr_to_str, parse_expression, real_symbol
 
 
+def to_float(value: sp.Expr) -> float:
+    """The double nearest to a sympy number (sympy's float() rounds via 15 digits)."""
+    return float(sp.N(value, 30))
+
+
 def _exact(value: Any, name: str) -> sp.Expr:
     """A finite real sympy number from a number, a sympy number or a text like '-pi/3'."""
     try:
@@ -32,7 +37,7 @@ def _exact(value: Any, name: str) -> sp.Expr:
     except ExpressionError as exc:
         raise DomainError(f"domain: the bound {value!r} of {name!r} is not a number: {exc}") \
             from None
-    if not exact.is_number or exact.is_real is False or not math.isfinite(float(exact)):
+    if not exact.is_number or exact.is_real is False or not math.isfinite(to_float(exact)):
         raise DomainError(f"domain: the bound {value!r} of {name!r} is not a finite real number")
     return exact
 
@@ -56,11 +61,11 @@ class Domain:
                 raise DomainError(f"domain: the bounds of {name!r} must be a pair (lo, hi), "
                                   f"got {pair!r}")
             lo, hi = (_exact(v, name) for v in pair)
-            if not float(lo) < float(hi):
-                raise DomainError(f"domain: {name!r} has lo = {float(lo)} >= hi = {float(hi)}; "
-                                  "need lo < hi")
+            if not to_float(lo) < to_float(hi):
+                raise DomainError(f"domain: {name!r} has lo = {to_float(lo)} >= hi = "
+                                  f"{to_float(hi)}; need lo < hi")
             self.box_exact[name] = (lo, hi)
-            self.box[name] = (float(lo), float(hi))
+            self.box[name] = (to_float(lo), to_float(hi))
         if isinstance(constraints, str):
             raise DomainError("domain: constraints must be a list of expressions")
         self.constraints: tuple[sp.Expr, ...] = ()

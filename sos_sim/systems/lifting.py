@@ -18,7 +18,7 @@ from typing import Any
 
 import sympy as sp
 
-from .domain import Domain
+from .domain import Domain, to_float
 from .parse import expr_to_str
 
 _TRIG = (sp.sin, sp.cos)
@@ -46,7 +46,7 @@ class TrigLift:
         table = {}
         for theta, (s, c) in self.new_symbols.items():
             table[sp.sin(theta)], table[sp.cos(theta)] = s, c
-        return _expand(sp.sympify(expr) if False else expr).xreplace(table)
+        return _expand(_as_expr(expr)).xreplace(table)
 
     def describe(self) -> list[str]:
         """Human-readable lines: what was lifted, the constraints, what remains."""
@@ -71,8 +71,16 @@ def _expand(expr: sp.Expr) -> sp.Expr:
 
 def _number(value: sp.Expr) -> sp.Expr:
     """Exact when sympy evaluates it (1/2, sqrt(3)/2), else a 30-digit Float."""
-    value = sp.nsimplify(value) if isinstance(value, sp.Float) and False else value
     return value.evalf(30) if value.has(sp.sin, sp.cos) else value
+
+
+def _as_expr(value: Any) -> sp.Expr:
+    if isinstance(value, sp.Expr):
+        return value
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return sp.Integer(value) if isinstance(value, int) else sp.Float(value)
+    raise TypeError(f"expected a sympy expression, got {type(value).__name__} {value!r}; "
+                    "parse text with parse_expression first")
 
 
 def _fresh(base: str, taken: set[str]) -> str:
@@ -86,24 +94,24 @@ def _fresh(base: str, taken: set[str]) -> str:
 def _range(func: type, a: sp.Expr, b: sp.Expr) -> tuple[sp.Expr, sp.Expr]:
     """Exact (min, max) of sin or cos on [a, b]: end points and interior critical points."""
     shift = sp.pi / 2 if func is sp.sin else sp.S.Zero
-    lo_k = math.ceil((float(a) - float(shift)) / math.pi)
-    hi_k = math.floor((float(b) - float(shift)) / math.pi)
+    lo_k = math.ceil((to_float(a) - to_float(shift)) / math.pi)
+    hi_k = math.floor((to_float(b) - to_float(shift)) / math.pi)
     points = [a, b] + [shift + k * sp.pi for k in range(lo_k, hi_k + 1)]
     values = [_number(func(t)) for t in points]
-    return min(values, key=float), max(values, key=float)
+    return min(values, key=to_float), max(values, key=to_float)
 
 
 def _arc_constraints(s: sp.Symbol, c: sp.Symbol, a: sp.Expr, b: sp.Expr) -> list[sp.Expr]:
-    if float(b - a) >= 2 * math.pi:
+    if to_float(b - a) >= 2 * math.pi:
         return []
     mid, half = (a + b) / 2, (b - a) / 2
     out = [_number(sp.cos(mid)) * c + _number(sp.sin(mid)) * s - _number(sp.cos(half))]
-    if float(b - a) <= math.pi:
+    if to_float(b - a) <= math.pi:
         for sym, func in ((s, sp.sin), (c, sp.cos)):
             lo, hi = _range(func, a, b)
-            if float(hi) < 1:
+            if to_float(hi) < 1:
                 out.append(hi - sym)
-            if float(lo) > -1:
+            if to_float(lo) > -1:
                 out.append(sym - lo)
     return out
 
@@ -116,7 +124,7 @@ def lift_trig(exprs: sp.Matrix | Sequence[sp.Expr], domain: Domain,
     ``avoid``, the expressions and the domain are not reused for the new symbols.
     """
     is_matrix = isinstance(exprs, sp.MatrixBase)
-    entries = [_expand(sp.S(0) + e) for e in (list(exprs) if is_matrix else exprs)]
+    entries = [_expand(_as_expr(e)) for e in (list(exprs) if is_matrix else exprs)]
     taken = set(avoid) | domain.names
     for e in entries:
         taken |= {s.name for s in e.free_symbols}
@@ -134,7 +142,9 @@ def lift_trig(exprs: sp.Matrix | Sequence[sp.Expr], domain: Domain,
         equalities.append(s**2 + c**2 - 1)
         bounds = domain.exact_bounds(theta)
         if bounds is not None:
-            inequalities += _arc_constraints(s, c, *bounds)
+            for g in _arc_constraints(s, c, *bounds):
+                if g not in inequalities:
+                    inequalities.append(g)
     lifted = [e.xreplace(table) for e in entries]
     present = tuple(t for t in thetas if any(t in e.free_symbols for e in lifted))
     unlifted = sorted({a for e in lifted for a in e.atoms(sp.sin, sp.cos, sp.tan)

@@ -220,7 +220,8 @@ def check_grammar(expr: sp.Expr, where: str = "expression") -> None:
             if exp.is_Rational and abs(exp) <= MAX_EXPONENT:
                 continue
             raise ExpressionError(f"{where}: the power {node} needs a rational constant exponent "
-                                  f"of absolute value at most {MAX_EXPONENT}")
+                                  f"of absolute value at most {MAX_EXPONENT} (use sympy.Rational, "
+                                  "not a float)")
         elif not isinstance(node, _GRAMMAR_FUNCS):
             raise ExpressionError(f"{where}: {type(node).__name__} in {_short(str(node))!r} is "
                                   f"outside the grammar (allowed functions: {' '.join(FUNCTIONS)})")

@@ -146,9 +146,12 @@ class System:
             raise SystemDefinitionError(f"{self._owner}: {where}: {exc}") from exc
         extra = sorted(s.name for s in expr.free_symbols if s.name not in allowed)
         if extra:
+            hint = "" if where.startswith("dynamics") else \
+                " (outputs and driving may use states and parameters only)"
             raise SystemDefinitionError(UNKNOWN_SYMBOL.format(
-                where=f"{self._owner}: {where} ({expr_to_str(expr)!r})", symbols=extra,
-                verb="are" if len(extra) > 1 else "is", names=sorted(allowed)))
+                where=f"{self._owner}: {where} ({expr_to_str(expr)!r})",
+                symbols="[" + ", ".join(extra) + "]", verb="are" if len(extra) > 1 else "is",
+                names="[" + ", ".join(sorted(allowed)) + "]") + hint)
         return expr
 
     # --- sizes and derivatives ------------------------------------------------------------
