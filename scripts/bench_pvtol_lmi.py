@@ -18,7 +18,7 @@ M_MASS, J, G = 0.486, 0.00383, 9.81
 GAMMA, DELTA, MU = 0.001, 0.01, 0.01
 
 
-def pvtol_program(u21_vertices=(-3.0, 3.0)):
+def pvtol_program(u21_vertices=(-3.0, 3.0), gamma=GAMMA, delta=DELTA, mu=MU):
     from sos_sim.sos import SemialgebraicSet, SOSProgram, bmat
 
     s, c = sp.symbols("s c")
@@ -37,9 +37,9 @@ def pvtol_program(u21_vertices=(-3.0, 3.0)):
     C[0, 0], C[1, 1], C[0, 4], C[1, 5] = 1, 1, -1, -1
     D = sp.Matrix.vstack(sp.zeros(2, 2), sp.eye(2))
     Q = np.zeros((5, 5))
-    Q[:4, :4] = np.block([[(GAMMA + DELTA) * np.eye(2), -GAMMA * np.eye(2)],
-                          [-GAMMA * np.eye(2), (GAMMA + DELTA) * np.eye(2)]])
-    Q[4, 4] = MU
+    Q[:4, :4] = np.block([[(gamma + delta) * np.eye(2), -gamma * np.eye(2)],
+                          [-gamma * np.eye(2), (gamma + delta) * np.eye(2)]])
+    Q[4, 4] = mu
     K = SemialgebraicSet(inequalities=[c - sp.Rational(1, 2)], equalities=[s**2 + c**2 - 1])
     cons = []
     for u in u21_vertices:

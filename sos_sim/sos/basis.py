@@ -77,24 +77,24 @@ def in_hull(points: np.ndarray, targets: np.ndarray) -> np.ndarray:
     return inside
 
 
-def newton_basis(variables, diag_supports: list[np.ndarray], offdiag_pairs=None) -> MonomialBasis:
-    """Gram basis for a matrix whose diagonal entry ``a`` has structural support ``diag_supports[a]``.
-
-    ``offdiag_pairs`` (unused for pruning, kept for the record) may list off-diagonal supports.
-    """
+def newton_basis(variables, diag_supports: list[np.ndarray]) -> MonomialBasis:
+    """Gram basis for a matrix whose diagonal entry ``a`` has structural support ``diag_supports[a]``."""
     variables = tuple(variables)
     nv = len(variables)
     blocks, exps = [], []
     stats = {"rule": "newton+diagonal", "candidates": 0, "newton_removed": 0, "diagonal_removed": 0}
-    cache: dict[bytes, np.ndarray] = {}
+    cache: dict[bytes, tuple[np.ndarray, dict]] = {}
     for a, sup in enumerate(diag_supports):
         sup = np.asarray(sup, dtype=np.int64).reshape(-1, nv)
         if sup.shape[0] == 0:
             continue
         key = np.ascontiguousarray(np.unique(sup, axis=0)).tobytes()
         if key not in cache:
-            cache[key] = _prune_one(sup, stats)
-        kept = cache[key]
+            local = {"candidates": 0, "newton_removed": 0, "diagonal_removed": 0}
+            cache[key] = (_prune_one(sup, local), local)
+        kept, local = cache[key]
+        for name, count in local.items():
+            stats[name] += count
         blocks.append(np.full(kept.shape[0], a))
         exps.append(kept)
     if blocks:

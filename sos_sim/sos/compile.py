@@ -110,14 +110,27 @@ def make_scaling(prog, mode: str, preconditioner=None) -> Scaling:
     free = np.concatenate([np.arange(b.start, b.start + b.n_cols) for b in prog.free_blocks]) \
         if prog.free_blocks else np.zeros(0, dtype=int)
     if free.size:
-        mag = np.abs(z_prev[free])
-        floor = max(1e-6 * mag.max(initial=0.0), 1e-12)
-        sc.free_scale = np.maximum(mag, floor) if mag.max(initial=0.0) > 0 else np.ones(free.size)
+        sc.free_scale = np.concatenate([_free_scale(b, z_prev) for b in prog.free_blocks])
     for block in prog.psd_blocks:
         G = symmetric_from_upper(z_prev[block.columns], block.k)
         sc.congruence[id(block)] = _congruence_factor(G, block.k)
     sc.notes.append(f"preconditioned from a previous solve ({len(sc.congruence)} Gram blocks)")
     return sc
+
+
+def _free_scale(block, z_prev: np.ndarray) -> np.ndarray:
+    """Column scales for one free block: ``sqrt(|W_ii W_jj|)`` for the entries of a symmetric
+    matrix (a diagonal congruence), the entries' own magnitudes otherwise; floored."""
+    vals = np.abs(z_prev[block.start : block.start + block.n_cols])
+    top = vals.max(initial=0.0)
+    if top == 0:
+        return np.ones(block.n_cols)
+    n = getattr(block, "symmetric_size", None)
+    if n:
+        i, j = upper_pairs(n)
+        d = np.maximum(symmetric_from_upper(vals, n).diagonal(), 1e-6 * top)
+        return np.sqrt(d[i] * d[j])
+    return np.maximum(vals, 1e-3 * top)
 
 
 def _congruence_factor(G: np.ndarray, k: int) -> np.ndarray:

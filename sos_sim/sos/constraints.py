@@ -17,6 +17,12 @@ class LinearConstraint:
     expr: AffineExpr
     sense: str  # "ge" or "eq"
 
+    def __bool__(self):
+        raise TypeError(
+            "a constraint has no truth value (so '0 <= t <= 1' is refused: it would keep only "
+            "'t <= 1'); add each side with prog.add(...) separately"
+        )
+
 
 @dataclass
 class PSDBlock:
@@ -44,6 +50,7 @@ class FreeBlock:
     start: int
     n_cols: int
     expr: AffineExpr | None = None
+    symmetric_size: int | None = None  # n when the block is the upper triangle of an n × n matrix
 
 
 @dataclass

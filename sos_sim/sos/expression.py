@@ -126,12 +126,7 @@ class AffineExpr:
         return AffineExpr(self.variables, self.exponents, self.shape, L, self.program_id, self.name)
 
     def _program(self, other) -> int | None:
-        a, b = self.program_id, getattr(other, "program_id", None)
-        if a is not None and b is not None and a != b:
-            raise ForeignVariableError(
-                "expression mixes decision variables of two different SOSProgram objects"
-            )
-        return a if a is not None else b
+        return common_program(self.program_id, getattr(other, "program_id", None))
 
     # ------------------------------------------------------------------ arithmetic
     def __neg__(self) -> "AffineExpr":
@@ -265,6 +260,15 @@ class AffineExpr:
 
 
 # ---------------------------------------------------------------------- helpers
+def common_program(a: int | None, b: int | None) -> int | None:
+    """The program two operands belong to; refuses decision variables of two programs."""
+    if a is not None and b is not None and a != b:
+        raise ForeignVariableError(
+            "expression mixes decision variables of two different SOSProgram objects"
+        )
+    return a if a is not None else b
+
+
 def zeros_like(e: AffineExpr) -> AffineExpr:
     L = sps.csr_matrix((0, e.n_cols))
     return AffineExpr(e.variables, np.zeros((0, len(e.variables))), e.shape, L, e.program_id)
@@ -399,6 +403,9 @@ def bmat(blocks) -> AffineExpr:
     ``None`` stands for a zero block whose size follows from its row and column.
     """
     rows = [list(r) for r in blocks]
+    if not rows or any(len(r) != len(rows[0]) for r in rows) or not rows[0]:
+        raise ShapeError(f"bmat needs a non-empty rectangular list of blocks, got row lengths "
+                         f"{[len(r) for r in rows]}")
     exprs = [[None if b is None else as_expr(b) for b in r] for r in rows]
     for i, r in enumerate(exprs):
         for j, b in enumerate(r):
@@ -418,7 +425,7 @@ def bmat(blocks) -> AffineExpr:
             if b is not None:
                 names = mono.merge_variables(names, b.variables)
                 n_cols = max(n_cols, b.n_cols)
-                pid = b._program(type("P", (), {"program_id": pid})())
+                pid = common_program(pid, b.program_id)
     R, C = sum(heights), sum(widths)
     pieces_exps, pieces_L = [], []
     row0 = 0

@@ -25,7 +25,7 @@ from ..poly.errors import VariableError
 from .basis import MonomialBasis, full_basis, newton_basis
 from .constraints import FreeBlock, LinearConstraint, PSDBlock, SOSConstraint
 from .errors import DegreeError, EmptyProgramError, NotSymmetricError, SOSError
-from .expression import AffineExpr, as_expr
+from .expression import AffineExpr, as_expr, common_program
 from .gram import gram_expression, upper_index
 from .sets import SemialgebraicSet
 
@@ -108,6 +108,7 @@ class SOSProgram:
         """A free symmetric ``n × n`` decision matrix (its upper triangle is the unknown)."""
         n = _positive(n, "n")
         start = self._free(self._claim(name), n * (n + 1) // 2)
+        self.free_blocks[-1].symmetric_size = n
         i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
         cols = start + upper_index(np.minimum(i, j), np.maximum(i, j), n).reshape(-1)
         return self._unit_expr(self.variables, np.zeros((1, len(self.variables))), (n, n), cols, name)
@@ -192,7 +193,7 @@ class SOSProgram:
         e = as_expr(value, self.variables)
         if e is NotImplemented:
             raise SOSError(f"{what}: cannot use an object of type {type(value).__name__}")
-        e._program(type("P", (), {"program_id": self.id})())
+        common_program(e.program_id, self.id)
         used = [v for j, v in enumerate(e.variables) if np.any(e.exponents[:, j])]
         undeclared = [v for v in used if v not in self.variables]
         if undeclared:

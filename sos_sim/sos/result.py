@@ -8,6 +8,7 @@ import numpy as np
 
 from ..poly import PolynomialMatrix
 from .constraints import PSDBlock, SOSConstraint
+from .errors import ForeignVariableError
 from .expression import AffineExpr, as_expr
 from .gram import GramMatrix, symmetric_from_upper
 
@@ -73,10 +74,7 @@ class SOSResult:
         """The value of a decision variable or expression: a float for a constant scalar,
         otherwise a :class:`~sos_sim.poly.Polynomial` / ``PolynomialMatrix`` (or an array)."""
         self._need_point()
-        e = as_expr(expr, self.program.variables)
-        if e is NotImplemented:
-            raise TypeError(f"cannot evaluate an object of type {type(expr).__name__}")
-        p = e.value(self.z)
+        p = self._expr(expr).value(self.z)
         if np.all(p.exponents == 0):
             const = p.coefficients.sum(axis=0) if p.n_terms else np.zeros(p.shape)
             return float(const) if p.is_scalar else np.asarray(const)
@@ -85,7 +83,17 @@ class SOSResult:
     def polynomial(self, expr) -> PolynomialMatrix:
         """Like :meth:`value` but always a polynomial object."""
         self._need_point()
-        return as_expr(expr, self.program.variables).value(self.z)
+        return self._expr(expr).value(self.z)
+
+    def _expr(self, expr) -> AffineExpr:
+        e = as_expr(expr, self.program.variables)
+        if e is NotImplemented:
+            raise TypeError(f"cannot evaluate an object of type {type(expr).__name__}")
+        if e.program_id is not None and e.program_id != self.program.id:
+            raise ForeignVariableError(
+                "the expression uses decision variables of another SOSProgram than this result's"
+            )
+        return e
 
     def gram(self, constraint: SOSConstraint | PSDBlock, multiplier: int = 0) -> GramMatrix:
         """Gram matrix of σ0 (``multiplier=0``) or of the ``i``-th inequality multiplier."""

@@ -72,6 +72,17 @@ def _run(prog, solver: str, scaling_mode: str, preconditioner, verbose: bool, op
     return attempt, z, problem, scaling
 
 
+_RANKS = {"optimal": 4, "infeasible": 3, "unbounded": 3, "optimal_inaccurate": 2}
+
+
+def _rank(status: str) -> int:
+    return _RANKS.get(status, 0)
+
+
+def _as_result(prog, attempt, z) -> SOSResult:
+    return SOSResult(attempt.status, attempt.solver, attempt.solver_status, "", None, z, prog)
+
+
 def solve_program(prog, solver: str = "clarabel", *, scaling: str = "auto", preconditioner=None,
                   fallback: bool = True, verbose: bool = False, solver_options: dict | None = None) -> SOSResult:
     """Solve ``prog``.
@@ -82,25 +93,33 @@ def solve_program(prog, solver: str = "clarabel", *, scaling: str = "auto", prec
     scaling : "auto" (row equilibration, plus the preconditioner when given) or "none".
     preconditioner : a previous :class:`SOSResult` of the same program; its point sets a congruence
         change of coordinates for every Gram block and a diagonal scaling of the free variables.
-    fallback : on a non-terminal failure, retry preconditioned from the failed point, then with SCS.
+    fallback : on a non-terminal failure, retry preconditioned from the failed point when the
+        solver left one; otherwise solve with SCS and re-solve with ``solver`` preconditioned from
+        SCS's point.  Every try is recorded in ``result.attempts``; the best status is returned.
     """
     prog.check_not_empty()
     name = _solver_name(solver)
     attempts = []
-    plan = [(name, scaling, preconditioner)]
     best = None
+    first = True
+    plan = [(name, scaling, preconditioner)]
     while plan:
         s, mode, pre = plan.pop(0)
         attempt, z, problem, sc = _run(prog, s, mode, pre, verbose, solver_options if s == name else None)
         attempts.append(attempt)
-        best = (attempt, z, problem, sc)
-        if attempt.status in TERMINAL or not fallback:
+        if best is None or _rank(attempt.status) >= _rank(best[0].status):
+            best = (attempt, z, problem, sc)
+        if attempt.status in TERMINAL or not fallback or mode == "none":
             break
-        if z is not None and pre is None and mode != "none":
-            previous = SOSResult(attempt.status, s, attempt.solver_status, "", None, z, prog)
-            plan.append((s, mode, previous))
-        elif s != "SCS" and "SCS" in cp.installed_solvers() and not any(a.solver == "SCS" for a in attempts):
-            plan.append(("SCS", mode, None))
+        if first:
+            first = False
+            if z is not None:  # retry the same solver in the coordinates of its own failed point
+                plan.append((s, mode, _as_result(prog, attempt, z)))
+            elif s != "SCS" and "SCS" in cp.installed_solvers():
+                plan.append(("SCS", mode, None))
+        elif s == "SCS" and z is not None and name != "SCS" and pre is None:
+            # a first-order point, however inaccurate, makes a good preconditioner for the IPM
+            plan.append((name, mode, _as_result(prog, attempt, z)))
     attempt, z, problem, sc = best
     timings = {k: sum(a.seconds[k] for a in attempts) for k in ("compile", "canonicalize", "solve")}
     objective = None
