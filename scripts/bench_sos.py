@@ -24,12 +24,14 @@ import time
 import numpy as np
 
 
-def family_case(n: int, solver: str, seed: int = 0) -> dict:
+def family_case(n: int, solver: str, multiplier: str = "quadratic", seed: int = 0) -> dict:
     import sympy as sp
 
     from sos_sim.poly import PolynomialMatrix
     from sos_sim.sos import SemialgebraicSet, SOSProgram
 
+    if n > 3:  # one small build first, so one-time costs (imports, first calls) are not counted
+        family_case(3, solver, multiplier, seed)
     rng = np.random.default_rng(seed)
     A0 = rng.standard_normal((n, n))
     A0 -= (np.max(np.linalg.eigvals(A0).real) + 1.0) * np.eye(n)
@@ -41,19 +43,20 @@ def family_case(n: int, solver: str, seed: int = 0) -> dict:
     prog.add_psd(W - np.eye(n))
     A = PolynomialMatrix(("x",), [[0], [1]], np.stack([A0, A1]))
     M = -(A @ W + W @ A.T) - 1e-3 * np.eye(n)
-    con = prog.add_sos_matrix(M, on=SemialgebraicSet(inequalities=[1 - x**2]))
+    ineq = [1 - x**2] if multiplier == "quadratic" else [1 + x, 1 - x]
+    con = prog.add_sos_matrix(M, on=SemialgebraicSet(inequalities=ineq))
     build = time.perf_counter() - t0
     res = prog.solve(solver, fallback=False)
     rep = res.reports[0] if res.reports else None
     return {
-        "case": f"family n={n}",
+        "case": f"family n={n}, set {'{1-x^2>=0}' if multiplier == 'quadratic' else '{1+x>=0, 1-x>=0}'}",
         "solver": res.solver,
         "status": res.status,
         "build_s": build,
         "lower_s": res.timings["compile"],
         "canonicalize_s": res.timings["canonicalize"],
         "solve_s": res.timings["solve"],
-        "gram": con.gram.k,
+        "gram": [con.gram.k] + [b.k for _, b in con.multipliers],
         "residual": rep.relative_residual if rep else None,
         "min_eig": rep.min_eigenvalue if rep else None,
     }
@@ -88,6 +91,8 @@ def main() -> None:
     ap.add_argument("--family", type=int, nargs="*", default=[10, 25, 50, 100])
     ap.add_argument("--solvers", nargs="*", default=["scs", "clarabel"])
     ap.add_argument("--clarabel-max-n", type=int, default=50, help="Clarabel runs out of memory beyond")
+    ap.add_argument("--multiplier", choices=["quadratic", "linear"], default="quadratic",
+                    help="describe [-1, 1] as {1 - x^2 >= 0} (default) or {1 + x >= 0, 1 - x >= 0}")
     ap.add_argument("--pvtol", action="store_true", help="run the PVTOL-sized matrix SOS only")
     ap.add_argument("--json", help="write the rows to this file")
     args = ap.parse_args()
@@ -105,7 +110,7 @@ def main() -> None:
             for solver in args.solvers:
                 if solver == "clarabel" and n > args.clarabel_max_n:
                     continue
-                rows.append(run_isolated(family_case, n, solver))
+                rows.append(run_isolated(family_case, n, solver, args.multiplier))
                 print(json.dumps(rows[-1]))
     if args.json:
         with open(args.json, "w") as fh:

@@ -146,7 +146,14 @@ class AffineExpr:
             else:
                 raise ShapeError(f"cannot add expressions of shapes {a.shape} and {b.shape}")
         exps = np.vstack([a.exponents, b.exponents])
-        out = _canonical(a.variables, exps, a.shape, sps.vstack([a.L, b.L]).tocsr())
+        union, inverse = mono.unique_rows(exps)
+        pos_a, pos_b = inverse[: a.n_terms], inverse[a.n_terms :]
+        S = _size(a.shape)
+        if _increasing(pos_a) and _increasing(pos_b):
+            L = _place_rows(a.L, S, pos_a, union.shape[0]) + _place_rows(b.L, S, pos_b, union.shape[0])
+            out = _canonical(a.variables, union, a.shape, L)
+        else:
+            out = _canonical(a.variables, exps, a.shape, sps.vstack([a.L, b.L]).tocsr())
         out.program_id = pid
         return out
 
@@ -326,6 +333,30 @@ def _align(a: AffineExpr, b: AffineExpr):
     return a.with_variables(names).with_columns(n), b.with_variables(names).with_columns(n)
 
 
+def sum_exprs(exprs: list[AffineExpr]) -> AffineExpr:
+    """The sum of several expressions of one shape."""
+    total = exprs[0]
+    for e in exprs[1:]:
+        total = total + e
+    return total
+
+
+def _increasing(pos: np.ndarray) -> bool:
+    return bool(np.all(np.diff(pos) > 0))
+
+
+def _place_rows(L: sps.csr_matrix, S: int, pos: np.ndarray, n_terms: int) -> sps.csr_matrix:
+    """``L``'s term blocks moved to term positions ``pos`` (increasing) of an ``n_terms`` layout."""
+    L = sps.csr_matrix(L)
+    if pos.size == n_terms:
+        return L
+    rows = (pos[:, None] * S + np.arange(S)[None, :]).reshape(-1)
+    counts = np.zeros(n_terms * S, dtype=np.int64)
+    counts[rows] = np.diff(L.indptr)
+    indptr = np.concatenate([[0], np.cumsum(counts)])
+    return sps.csr_matrix((L.data, L.indices, indptr), shape=(n_terms * S, L.shape[1]))
+
+
 def _canonical(variables, exps, shape, L, program_id=None) -> AffineExpr:
     """Merge equal monomials (sparse aggregation) and drop structurally empty terms."""
     S = _size(shape)
@@ -333,8 +364,9 @@ def _canonical(variables, exps, shape, L, program_id=None) -> AffineExpr:
     if exps.shape[0]:
         distinct, inverse = mono.unique_rows(exps)
         if distinct.shape[0] != exps.shape[0] or np.any(inverse != np.arange(inverse.size)):
-            agg = mono.aggregation_matrix(inverse, distinct.shape[0])
-            L = (sps.kron(agg, sps.identity(S, format="csr"), format="csr") @ L).tocsr()
+            coo = sps.csr_matrix(L).tocoo()
+            rows = inverse[coo.row // S] * S + coo.row % S
+            L = sps.csr_matrix((coo.data, (rows, coo.col)), shape=(distinct.shape[0] * S, L.shape[1]))
             exps = distinct
     L = sps.csr_matrix(L)
     L.eliminate_zeros()

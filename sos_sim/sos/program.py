@@ -25,7 +25,7 @@ from ..poly.errors import VariableError
 from .basis import MonomialBasis, full_basis, newton_basis
 from .constraints import FreeBlock, LinearConstraint, PSDBlock, SOSConstraint
 from .errors import DegreeError, EmptyProgramError, NotSymmetricError, SOSError
-from .expression import AffineExpr, as_expr, common_program
+from .expression import AffineExpr, as_expr, common_program, sum_exprs
 from .gram import gram_expression, upper_index
 from .sets import SemialgebraicSet
 
@@ -281,23 +281,25 @@ class SOSProgram:
                 f"(odd leading term {_leading_odd_term(e)}); add a set with on=... or fix the degree"
             )
         target = top + (top % 2)
-        remainder = e
+        parts = [e]  # the identity  e - Σ g σ - Σ h Λ - σ0 = 0, summed once at the end
         multipliers, eq_multipliers = [], []
         for i, g in enumerate(g_list):
             d = _multiplier_degree(multiplier_degree, target, g.degree(), name, f"inequality {i}")
             sigma, block = self.new_sos_matrix(f"{name}.sigma{i + 1}", r, d)
             multipliers.append((g, block))
-            remainder = self._expr(remainder, name) - g * self._expr(sigma, name)
+            parts.append(-(g * self._expr(sigma, name)))
         for j, h in enumerate(h_list):
             d = max(target - h.degree(), 0)
             lam = self.new_polynomial_matrix(f"{name}.lambda{j + 1}", (r, r), degree=d, symmetric=True)
             eq_multipliers.append((h, lam))
-            remainder = self._expr(remainder, name) - h * lam
-        remainder = self._expr(remainder, name)
-        basis = newton_basis(self.variables, _diagonal_supports(remainder))
+            parts.append(-(h * lam))
+        parts = [self._expr(p, name) for p in parts]
+        if len(parts) > 1:  # the remainder's structural support decides the basis
+            parts = [self._expr(sum_exprs(parts), name)]
+        basis = newton_basis(self.variables, _diagonal_supports(parts[0]))
         block = self._new_psd(f"{name}.gram", basis.size, basis)
         sigma0 = gram_expression(basis, block.start, self.n_cols)
-        identity = self._expr(remainder - sigma0, name)
+        identity = self._expr(sum_exprs(parts + [-sigma0]), name)
         rows = self._add_rows(_upper_rows(identity), name)
         con = SOSConstraint(name, e, block, multipliers, eq_multipliers, rows, matrix)
         self.sos_constraints.append(con)
@@ -372,7 +374,11 @@ def _require_constant(e: AffineExpr, where: str, instead: str) -> None:
 
 
 def _check_symmetric(e: AffineExpr, name: str) -> None:
-    diff = (e - e.T).L
+    r = e.shape[0]
+    perm = np.arange(r * r).reshape(r, r).T.reshape(-1)
+    rows = (np.arange(e.n_terms)[:, None] * (r * r) + perm[None, :]).reshape(-1)
+    diff = sps.csr_matrix(e.L - e.L[rows])
+    diff.eliminate_zeros()
     if diff.nnz and np.max(np.abs(diff.data)) > 1e-12 * max(1.0, np.max(np.abs(e.L.data), initial=0)):
         bad = np.nonzero(np.diff(sps.csr_matrix(np.abs(diff) > 1e-12).indptr))[0]
         r, c = e.shape
