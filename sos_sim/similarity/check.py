@@ -1,0 +1,179 @@
+"""Sampled re-check of Theorem 1 with the original (unlifted, unabstracted) functions.
+
+A sanity check, not a proof: M(x, w) is rebuilt with numpy from the composite's own sympy
+matrices at random points of the domain, W and Y are evaluated through what their variables
+mean (``sin_th`` -> sin(th)), and Ẇ = Σ_z ∂W/∂z · ż with ż = ∇z(x) · f(x).  The smallest
+eigenvalue is reported as is and after the congruence D^{-1/2} M D^{-1/2}, D = diag(M).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+import sympy as sp
+
+from ..poly import PolynomialMatrix
+from ..systems import Composite, Domain
+from ..systems.intervals import drop_dirac
+
+CHUNK_ENTRIES = 2e7
+
+
+@dataclass
+class SampleCheck:
+    """Smallest eigenvalue of M over sampled points; ``passed`` when >= -tolerance·scale."""
+
+    n_points: int
+    min_eigenvalue: float
+    min_eigenvalue_normalised: float
+    scale: float
+    worst_point: dict[str, float]
+    passed: bool
+    tolerance: float
+    notes: list[str] = field(default_factory=list)
+
+    def describe(self) -> str:
+        return (f"sampled check at {self.n_points} points (original functions): λ_min(M) = "
+                f"{self.min_eigenvalue:.3g}, after diagonal normalisation "
+                f"{self.min_eigenvalue_normalised:.3g}, scale max|M_ij| = {self.scale:.3g}: "
+                + ("passed" if self.passed else "FAILED at " + ", ".join(
+                    f"{k} = {v:.6g}" for k, v in self.worst_point.items())))
+
+
+def sample_domain(symbols: Iterable[sp.Symbol], domain: Domain, n: int,
+                  seed: int = 0) -> tuple[dict[str, np.ndarray], list[str]]:
+    """``n`` points of the domain (box uniform, unbounded names standard normal, constraints by
+    rejection) for every name among ``symbols`` and the domain's names."""
+    names = sorted({s.name for s in symbols} | domain.names)
+    rng = np.random.default_rng(seed)
+    notes = []
+    free = [v for v in names if domain.bounds(v) is None]
+    if free:
+        notes.append(f"unbounded names {free} were sampled from N(0, 1)")
+    kept: dict[str, list[np.ndarray]] = {v: [] for v in names}
+    have = 0
+    for _ in range(50):
+        batch = {}
+        for v in names:
+            b = domain.bounds(v)
+            batch[v] = rng.uniform(b[0], b[1], n) if b else rng.normal(size=n)
+        inside = domain.contains(batch) if domain.constraints else np.ones(n, dtype=bool)
+        for v in names:
+            kept[v].append(batch[v][inside])
+        have += int(inside.sum())
+        if have >= n:
+            break
+    if have < n:
+        notes.append(f"only {have} of {n} samples satisfied the domain constraints")
+    return {v: np.concatenate(kept[v])[:n] for v in names}, notes
+
+
+def _clean(e: sp.Expr) -> sp.Expr:
+    return drop_dirac(sp.expand(e)) if e.has(sp.DiracDelta) else e
+
+
+def vectorise(matrix: sp.Matrix, points: Mapping[str, np.ndarray], N: int) -> np.ndarray:
+    """Values of a sympy matrix at N points: array (N, rows, cols)."""
+    out = np.zeros((N, matrix.rows, matrix.cols))
+    cache: dict[sp.Expr, np.ndarray] = {}
+    for i in range(matrix.rows):
+        for j in range(matrix.cols):
+            e = matrix[i, j]
+            if e == 0:
+                continue
+            if e not in cache:
+                e2 = _clean(e)
+                syms = sorted(e2.free_symbols, key=lambda s: s.name)
+                if not syms:
+                    cache[e] = np.full(N, float(e2))
+                else:
+                    fn = sp.lambdify(syms, e2, modules="numpy")
+                    cache[e] = np.broadcast_to(
+                        np.asarray(fn(*(points[s.name] for s in syms)), dtype=float), (N,))
+            out[:, i, j] = cache[e]
+    return out
+
+
+def theorem1_at(comp: Composite, W: PolynomialMatrix, Y: PolynomialMatrix | None,
+                meaning: Mapping[str, sp.Expr], constants: Mapping[str, float],
+                points: Mapping[str, np.ndarray]) -> np.ndarray:
+    """The full matrix M of Theorem 1 at every point: array (N, k, k)."""
+    N = len(next(iter(points.values()))) if points else 1
+    var_values = {}
+    for z in set(W.variables) | set(Y.variables if Y is not None else ()):
+        m = meaning.get(z, sp.Symbol(z, real=True))
+        var_values[z] = vectorise(sp.Matrix([[m]]), points, N)[:, 0, 0]
+    A = vectorise(comp.A, points, N)
+    B = vectorise(comp.B, points, N)
+    C = vectorise(comp.C, points, N)
+    E = vectorise(comp.E, points, N)
+    n, qd, p, nw = comp.n, comp.qd, comp.p, comp.nw
+    Wv = W.evaluate(var_values) if W.variables else np.broadcast_to(W.evaluate(np.zeros((1, 0)))[0],
+                                                                    (N, n, n))
+    Wdot = np.zeros((N, n, n))
+    for z in W.variables:
+        dW = W.diff(z)
+        if dW.n_terms == 0:
+            continue
+        m = meaning.get(z, sp.Symbol(z, real=True))
+        zdot = sum((sp.diff(m, x) * comp.f[k] for k, x in enumerate(comp.x)), sp.S.Zero)
+        zd = vectorise(sp.Matrix([[zdot]]), points, N)[:, 0, 0]
+        Wdot += dW.evaluate(var_values) * zd[:, None, None]
+    AW = A @ Wv
+    X = Wdot - AW - np.swapaxes(AW, 1, 2)
+    G = C @ Wv
+    if qd:
+        Yv = Y.evaluate(var_values) if Y.variables else np.broadcast_to(
+            Y.evaluate(np.zeros((1, 0)))[0], (N, qd, n))
+        EY = E @ Yv
+        X = X - EY - np.swapaxes(EY, 1, 2)
+        G = G + np.concatenate([np.zeros((N, p, n)), Yv], axis=1)
+    k = n + p + qd + nw
+    M = np.zeros((N, k, k))
+    M[:, :n, :n] = X
+    M[:, n:n + p + qd, :n] = G
+    M[:, :n, n:n + p + qd] = np.swapaxes(G, 1, 2)
+    M[:, n:n + p + qd, n:n + p + qd] = np.diag([1.0] * p + [1.0 / constants["eta"]] * qd)
+    if nw:
+        M[:, :n, n + p + qd:] = B
+        M[:, n + p + qd:, :n] = np.swapaxes(B, 1, 2)
+        M[:, n + p + qd:, n + p + qd:] = comp.Q(constants["gamma"], constants["delta"],
+                                                 constants["mu"])
+    return M
+
+
+def min_eigenvalues(M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """λ_min of each matrix, raw and after D^{-1/2} M D^{-1/2} (D = diag M, floored)."""
+    raw = np.linalg.eigvalsh(M)[:, 0]
+    d = np.einsum("nii->ni", M)
+    top = max(float(np.abs(d).max(initial=0.0)), 1e-300)
+    s = 1.0 / np.sqrt(np.maximum(d, 1e-12 * top))
+    norm = np.linalg.eigvalsh(M * s[:, :, None] * s[:, None, :])[:, 0]
+    return raw, norm
+
+
+def sampled_check(comp: Composite, domain: Domain, W: PolynomialMatrix,
+                  Y: PolynomialMatrix | None, meaning: Mapping[str, sp.Expr],
+                  constants: Mapping[str, float], n: int = 2000, seed: int = 0,
+                  tolerance: float = 1e-7) -> SampleCheck:
+    """Evaluate M at ``n`` random domain points; passed when λ_min >= -tolerance·max|M_ij|."""
+    symbols = set(comp.x) | set(comp.w)
+    points, notes = sample_domain(symbols, domain, n, seed)
+    N = len(next(iter(points.values())))
+    k = comp.n + comp.p + comp.qd + comp.nw
+    step = max(1, int(CHUNK_ENTRIES // (k * k)))
+    worst, worst_norm, scale, where = np.inf, np.inf, 0.0, 0
+    for s in range(0, N, step):
+        chunk = {v: a[s:s + step] for v, a in points.items()}
+        M = theorem1_at(comp, W, Y, meaning, constants, chunk)
+        raw, norm = min_eigenvalues(M)
+        scale = max(scale, float(np.abs(M).max(initial=0.0)))
+        i = int(np.argmin(raw))
+        if raw[i] < worst:
+            worst, where = float(raw[i]), s + i
+        worst_norm = min(worst_norm, float(norm.min(initial=np.inf)))
+    point = {v: float(a[where]) for v, a in points.items()}
+    passed = bool(worst >= -tolerance * max(scale, 1e-300))
+    return SampleCheck(N, worst, worst_norm, scale, point, passed, tolerance, notes)

@@ -1,0 +1,193 @@
+"""The matrix of Theorem 1 (theory.md) as an expression of the SOS API.
+
+    M(x, w) = [[ X,          (C W + D Y)ᵀ,  B ],      X = Ẇ − W Aᵀ − A W − E Y − Yᵀ Eᵀ
+               [ C W + D Y,  R⁻¹,           0 ],      R⁻¹ = blkdiag(I_p, ρ I_qd),  ρ = 1/η
+               [ Bᵀ,         0,             Q ]]      Q = γ Qγ + δ Qδ + μ Qμ
+
+    M is affine in (W, Y, γ, δ, μ, ρ).  With γ, δ, μ fixed, Q ≻ 0 is a constant and (Schur)
+
+    M ⪰ 0  ⟺  S = [[ X − B Q⁻¹ Bᵀ,  (C W + D Y)ᵀ ],  [ C W + D Y,  R⁻¹ ]] ⪰ 0
+
+    of size n + p + qd instead of n + p + qd + 2m + q1 + q2.
+
+    Ẇ = Σ_k (∂W/∂x_k) f_k            along the composite dynamics, ud eliminated
+    ∂/∂θ = c ∂/∂s − s ∂/∂c           on a circle chart (s, c) = (sin θ, cos θ)
+    L_e W = ∂_e W − (∂e/∂x) W − W (∂e/∂x)ᵀ = 0    Killing condition for a column e of E
+
+Matrices A, B, C, D, E may be sympy matrices (polynomial in the program's indeterminates),
+numpy arrays or :class:`~sos_sim.poly.PolynomialMatrix`; W, Ẇ, Y are :class:`AffineExpr`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from numbers import Number
+
+import numpy as np
+import sympy as sp
+
+from ..poly import PolynomialMatrix, from_sympy
+from ..sos import AffineExpr, bmat
+from .problem import Chart
+
+Scalar = float | AffineExpr
+
+
+@dataclass
+class Constants:
+    """γ, δ, μ and ρ = 1/η, each a number (fixed) or a scalar decision expression (free)."""
+
+    gamma: Scalar
+    delta: Scalar
+    mu: Scalar
+    rho: Scalar
+
+    @property
+    def q_fixed(self) -> bool:
+        """Whether Q is a constant (γ, δ, μ all fixed): the Schur form applies."""
+        return all(isinstance(v, Number) for v in (self.gamma, self.delta, self.mu))
+
+
+def as_polynomial(M, variables: Sequence[sp.Symbol] = ()) -> PolynomialMatrix:
+    """A sympy matrix, numpy array or PolynomialMatrix as a PolynomialMatrix."""
+    if isinstance(M, PolynomialMatrix):
+        return M
+    if isinstance(M, sp.MatrixBase):
+        return from_sympy(M, list(variables) or sorted(M.free_symbols, key=lambda s: s.name))
+    return PolynomialMatrix.constant(np.asarray(M, dtype=float))
+
+
+def q_matrix(q_basis: tuple[np.ndarray, np.ndarray, np.ndarray], constants: Constants):
+    """Q = γ Qγ + δ Qδ + μ Qμ: a numpy array when all three are fixed, else an AffineExpr."""
+    fixed = np.zeros_like(q_basis[0])
+    free = []
+    for value, basis in zip((constants.gamma, constants.delta, constants.mu), q_basis):
+        if isinstance(value, Number):
+            fixed = fixed + float(value) * basis
+        elif np.any(basis):
+            free.append(value * basis)
+    if not free:
+        return fixed
+    out = free[0]
+    for term in free[1:]:
+        out = out + term
+    return out + fixed
+
+
+def r_inverse(p: int, qd: int, rho: Scalar):
+    """R⁻¹ = blkdiag(I_p, ρ I_qd)."""
+    if qd == 0:
+        return np.eye(p)
+    if isinstance(rho, Number):
+        return np.diag([1.0] * p + [float(rho)] * qd)
+    if p == 0:
+        return rho * np.eye(qd)
+    return bmat([[np.eye(p), None], [None, rho * np.eye(qd)]])
+
+
+def directional_derivative(W: AffineExpr, direction: Mapping[sp.Symbol, sp.Expr],
+                           charts: Mapping[sp.Symbol, Chart]) -> AffineExpr | None:
+    """Σ_k (∂W/∂x_k) v_k over the states in ``direction`` (None when identically zero)."""
+    total = None
+    for state, v in direction.items():
+        if v == 0:
+            continue
+        chart = charts.get(state, Chart(state, (state,)))
+        if chart.lifted:
+            s, c = chart.symbols
+            dW = W.diff(s.name) * c - W.diff(c.name) * s
+        else:
+            dW = W.diff(state.name)
+        if dW.n_terms == 0:
+            continue
+        term = dW * v
+        total = term if total is None else total + term
+    return total
+
+
+def metric_derivative(W: AffineExpr, f: Mapping[sp.Symbol, sp.Expr],
+                      charts: Mapping[sp.Symbol, Chart]) -> AffineExpr | None:
+    """Ẇ = Σ_k ∂W/∂x_k f_k along the composite dynamics (ud eliminated); None if W is constant."""
+    return directional_derivative(W, f, charts)
+
+
+def killing_residual(W: AffineExpr, column: Mapping[sp.Symbol, sp.Expr], jacobian,
+                     charts: Mapping[sp.Symbol, Chart], variables: Sequence[sp.Symbol] = ()):
+    """L_e W = ∂_e W − J W − W Jᵀ for a column e (state -> entry) with Jacobian J = ∂e/∂x."""
+    J = as_polynomial(jacobian, variables)
+    JW = J @ W
+    out = -(JW + JW.T)
+    dW = directional_derivative(W, column, charts)
+    return out if dW is None else dW + out
+
+
+@dataclass
+class LMIInfo:
+    """What :func:`theorem1_matrix` built."""
+
+    size: int
+    full_size: int
+    schur: bool
+
+
+def theorem1_matrix(A, B, C, D, E, W: AffineExpr, Wdot: AffineExpr | None,
+                    Y: AffineExpr | None, constants: Constants,
+                    q_basis: tuple[np.ndarray, np.ndarray, np.ndarray],
+                    variables: Sequence[sp.Symbol] = (), schur: bool = True):
+    """M of Theorem 1 (or its Schur complement S when ``schur`` and Q is fixed).
+
+    Returns ``(matrix, LMIInfo)``.  ``q_basis`` is ``Composite.Q_basis()``; ``variables`` are the
+    symbols of the indeterminates (to read sympy matrices); ``Y`` is None when qd = 0.
+    """
+    A = as_polynomial(A, variables)
+    C = as_polynomial(C, variables)
+    n = A.shape[0]
+    qd = 0 if Y is None else Y.shape[0]
+    p = C.shape[0] - qd
+    nw = 0 if B is None else (B.shape[1] if hasattr(B, "shape") else 0)
+    AW = A @ W
+    X = -(AW + AW.T)
+    if Wdot is not None:
+        X = Wdot + X
+    G = C @ W
+    if qd:
+        E = as_polynomial(E, variables)
+        EY = E @ Y
+        X = X - (EY + EY.T)
+        G = G + as_polynomial(D, variables) @ Y
+    Rinv = r_inverse(p, qd, constants.rho)
+    full = n + p + qd + nw
+    use_schur = bool(schur and nw and constants.q_fixed)
+    if nw == 0:
+        return bmat([[X, G.T], [G, Rinv]]), LMIInfo(n + p + qd, full, False)
+    B = as_polynomial(B, variables)
+    Q = q_matrix(q_basis, constants)
+    if use_schur:
+        Qinv = np.linalg.inv(Q)
+        Qinv = 0.5 * (Qinv + Qinv.T)
+        BQB = B @ Qinv @ B.T
+        BQB = 0.5 * (BQB + BQB.T)
+        return bmat([[X - BQB, G.T], [G, Rinv]]), LMIInfo(n + p + qd, full, True)
+    return (bmat([[X, G.T, B], [G, Rinv, None], [B.T, None, Q]]), LMIInfo(full, full, False))
+
+
+def evaluate_at(e: AffineExpr, values: Mapping[str, float]) -> AffineExpr:
+    """The expression with its indeterminates replaced by numbers: a constant AffineExpr."""
+    import scipy.sparse as sps
+
+    nv = len(e.variables)
+    S = int(np.prod(e.shape)) if e.shape else 1
+    if e.n_terms == 0:
+        L = sps.csr_matrix((S, e.n_cols))
+    else:
+        used = [j for j in range(nv) if e.exponents[:, j].any()]
+        missing = [e.variables[j] for j in used if e.variables[j] not in values]
+        if missing:
+            raise KeyError(f"evaluate_at: no values for {missing}")
+        mon = np.ones(e.n_terms)
+        for j in used:
+            mon = mon * float(values[e.variables[j]]) ** e.exponents[:, j]
+        weights = sps.kron(sps.csr_matrix(mon.reshape(1, -1)), sps.identity(S, format="csr"))
+        L = (weights @ e.L).tocsr()
+    return AffineExpr(e.variables, np.zeros((1, nv), dtype=np.int64), e.shape, L, e.program_id)
