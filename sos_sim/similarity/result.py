@@ -1,0 +1,113 @@
+"""What :func:`~sos_sim.similarity.certify` returns.
+
+    status        "certified"      proved on the whole domain (method sos or vertex) with a margin,
+                                   and re-checked by sampling with the original functions
+                  "grid_feasible"  the LMI holds at the grid points only: NOT A PROOF between them
+                  "infeasible"     the program (or Theorem 2, before solving) says no certificate
+                  "solver_failed"  the solver gave no usable answer, or its answer failed the
+                                   sampled re-check
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..poly import PolynomialMatrix
+from ..sos import SOSResult
+from ..systems import Composite, Domain
+from .check import SampleCheck
+from .necessary import NecessaryResult
+
+STATUSES = ("certified", "grid_feasible", "infeasible", "solver_failed")
+NOT_A_PROOF = ("NOT A PROOF: method 'grid' imposes the Theorem 1 LMI at the grid points only; "
+               "nothing is proved between them")
+
+
+@dataclass(eq=False)
+class SimilarityResult:
+    """Outcome of a similarity search: constants, W, Y, how they were found, and checks."""
+
+    status: str
+    method: str
+    constants: dict[str, float]
+    W: PolynomialMatrix | None
+    Y: PolynomialMatrix | None
+    variables: dict[str, str]  # variable of W / Y -> certificate text ("x1", "sin(th)")
+    margin: float
+    diagnosis: str
+    composite: Composite
+    domain: Domain
+    notes: list[str] = field(default_factory=list)
+    timings: dict[str, float] = field(default_factory=dict)
+    check: SampleCheck | None = None
+    necessary: NecessaryResult | None = None
+    sos: SOSResult | None = None
+    details: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def certified(self) -> bool:
+        """True only for a proof on the whole domain (never for a grid)."""
+        return self.status == "certified"
+
+    @property
+    def is_proof(self) -> bool:
+        return self.certified and self.method in ("sos", "vertex")
+
+    def summary(self) -> str:
+        lines = [f"status: {self.status} (method {self.method})"]
+        if self.method == "grid":
+            lines.append(NOT_A_PROOF)
+        if self.constants:
+            lines.append("constants: " + ", ".join(f"{k} = {v:.6g}"
+                                                   for k, v in self.constants.items()))
+        d = self.details
+        if "lmi_size" in d:
+            lines.append(f"LMI {d['lmi_size']}x{d['lmi_size']} (full Theorem 1 size "
+                         f"{d['full_size']}; Schur complement {'used' if d['schur'] else 'not used'})"
+                         f", {d.get('n_lmis', 1)} LMI(s), margin {self.margin:g}")
+        if d.get("vertices"):
+            lines.append("vertices (exact, M multi-affine): " + ", ".join(
+                f"{k} in {v}" for k, v in d["vertices"].items()))
+        if self.check is not None:
+            lines.append(self.check.describe())
+        if self.diagnosis:
+            lines.append(self.diagnosis)
+        lines += [f"note: {n}" for n in self.notes]
+        lines.append("timings: " + ", ".join(f"{k} {v:.3f}s" for k, v in self.timings.items()))
+        return "\n".join(lines)
+
+    __str__ = summary
+
+    def certificate(self) -> dict[str, Any]:
+        """The certificate-format v1 dictionary (../shared/docs/certificate-format.md)."""
+        if self.status not in ("certified", "grid_feasible"):
+            raise ValueError(f"no certificate: the status is {self.status!r}")
+        from .. import __version__
+
+        method: dict[str, Any] = {"kind": self.method, "margin": self.margin,
+                                  "solve_seconds": self.timings.get("solve", 0.0)}
+        if self.sos is not None:
+            method.update(solver=self.sos.solver, status=self.sos.status)
+        for key in ("schur", "vertices", "grid_points", "lmi_size", "abstractions"):
+            if key in self.details:
+                method[key] = self.details[key]
+        out = {"format": "sos-sim/similarity-certificate", "version": 1,
+               "problem": self.composite.to_dict(self.domain), "constants": dict(self.constants),
+               "W": polynomial_json(self.W, self.variables),
+               "method": method, "sos_sim_version": __version__}
+        if self.Y is not None:
+            out["Y"] = polynomial_json(self.Y, self.variables)
+        return out
+
+
+def polynomial_json(P: PolynomialMatrix, meaning: dict[str, str]) -> dict[str, Any]:
+    """A polynomial matrix in the certificate's term format."""
+    used = [j for j in range(len(P.variables)) if P.exponents[:, j].any()]
+    return {"variables": [meaning.get(P.variables[j], P.variables[j]) for j in used],
+            "shape": list(P.shape),
+            "terms": [{"exponent": [int(e) for e in P.exponents[t, used]],
+                       "coefficients": np.asarray(P.coefficients[t]).tolist()}
+                      for t in range(P.n_terms)]}
