@@ -18,7 +18,7 @@ M_MASS, J, G = 0.486, 0.00383, 9.81
 GAMMA, DELTA, MU = 0.001, 0.01, 0.01
 
 
-def pvtol_program(u21_vertices=(-3.0, 3.0), gamma=GAMMA, delta=DELTA, mu=MU):
+def pvtol_program(u21_vertices=(-3.0, 3.0), gamma=GAMMA, delta=DELTA, mu=MU, schur=False):
     from sos_sim.sos import SemialgebraicSet, SOSProgram, bmat
 
     s, c = sp.symbols("s c")
@@ -54,7 +54,11 @@ def pvtol_program(u21_vertices=(-3.0, 3.0), gamma=GAMMA, delta=DELTA, mu=MU):
         X = -(W @ A.T) - A @ W - E @ Y - Y.T @ E.T
         CWDY = C @ W + D @ Y
         Rinv = bmat([[np.eye(2), None], [None, rho * np.eye(2)]])
-        M = bmat([[X, CWDY.T, B], [CWDY, Rinv, np.zeros((4, 5))], [B.T, np.zeros((5, 4)), Q]])
+        if schur:  # Q is a constant positive definite block: eliminate it
+            BQB = sp.Matrix(B) * sp.Matrix(np.linalg.inv(Q)) * sp.Matrix(B).T
+            M = bmat([[X - BQB, CWDY.T], [CWDY, Rinv]])
+        else:
+            M = bmat([[X, CWDY.T, B], [CWDY, Rinv, np.zeros((4, 5))], [B.T, np.zeros((5, 4)), Q]])
         cons.append(prog.add_sos_matrix(M, on=K, name=f"lmi_u21={u:+g}"))
     prog.minimize(rho)
     return prog, {"W": W, "Y": Y, "rho": rho}, cons

@@ -70,18 +70,8 @@ class PolynomialData:
 
     def basis(self, states: Sequence[sp.Symbol], degree: int,
               program_variables: Sequence[str]) -> np.ndarray:
-        """Exponents (over ``program_variables``) of all monomials of degree <= ``degree`` in the
-        charts of ``states``; on a circle chart c² = 1 - s², so powers of c above 1 are left out."""
-        symbols = self.chart_symbols(states)
-        names = tuple(s.name for s in symbols)
-        exps = mono.monomials_up_to(len(names), int(degree))
-        j = 0
-        for s in states:
-            chart = self.charts[s]
-            if chart.lifted:
-                exps = exps[exps[:, j + 1] <= 1]
-            j += len(chart.symbols)
-        return mono.remap_columns(exps, names, tuple(program_variables))
+        """See :func:`chart_basis`."""
+        return chart_basis(self.charts, states, degree, program_variables)
 
     # ------------------------------------------------------------------ sets
     def constraints_on(self, variables: Iterable[str]) -> tuple[list[sp.Expr], list[sp.Expr]]:
@@ -106,6 +96,21 @@ class PolynomialData:
         lines += [f"{expr_to_str(g)} >= 0" for g in self.inequalities]
         lines += [f"{expr_to_str(h)} == 0" for h in self.equalities]
         return lines
+
+
+def chart_basis(charts: Mapping[sp.Symbol, Chart], states: Sequence[sp.Symbol], degree: int,
+                program_variables: Sequence[str]) -> np.ndarray:
+    """Exponents (over ``program_variables``) of all monomials of degree <= ``degree`` in the
+    charts of ``states``; on a circle chart c² = 1 - s², so powers of c above 1 are left out."""
+    symbols = [v for s in states for v in charts[s].symbols]
+    names = tuple(v.name for v in symbols)
+    exps = mono.monomials_up_to(len(names), int(degree))
+    j = 0
+    for s in states:
+        if charts[s].lifted:
+            exps = exps[exps[:, j + 1] <= 1]
+        j += len(charts[s].symbols)
+    return mono.remap_columns(exps, names, tuple(program_variables))
 
 
 def _is_polynomial(expr: sp.Expr) -> bool:

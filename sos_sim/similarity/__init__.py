@@ -1,0 +1,25 @@
+"""Similarity certificates (Theorem 1 of theory.md), the necessary condition (Theorem 2), and
+the sampled re-check.
+
+    certify(sigma1, sigma2, domain, ...)  ->  SimilarityResult   (status, constants, W, Y, ...)
+    check_necessary(sigma1, domain)       ->  NecessaryResult    (.holds, .verdict, .diagnosis)
+    theorem1_matrix(A, B, C, D, E, W, Wdot, Y, constants, q_basis)   the LMI as an SOS expression
+"""
+
+from .certify import METHODS, certify
+from .check import SampleCheck, sampled_check, theorem1_at
+from .errors import KillingError, MethodError, ObjectiveError, SimilarityError
+from .lmi import Constants, LMIInfo, evaluate_at, killing_residual, metric_derivative, \
+    theorem1_matrix
+from .necessary import NecessaryResult, check_necessary
+from .objective import DEFAULTS, ObjectiveSpec, objective_spec
+from .problem import Chart, PolynomialData, polynomial_data
+from .result import STATUSES, SimilarityResult
+
+__all__ = [
+    "DEFAULTS", "METHODS", "STATUSES", "Chart", "Constants", "KillingError", "LMIInfo",
+    "MethodError", "NecessaryResult", "ObjectiveError", "ObjectiveSpec", "PolynomialData",
+    "SampleCheck", "SimilarityError", "SimilarityResult", "certify", "check_necessary",
+    "evaluate_at", "killing_residual", "metric_derivative", "objective_spec", "polynomial_data",
+    "sampled_check", "theorem1_at", "theorem1_matrix",
+]

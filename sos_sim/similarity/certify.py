@@ -1,0 +1,293 @@
+"""certify(): search W, Y and constants proving that Σ2 is (Te, γ, δ)-similar to Σ1.
+
+    composite  ->  Theorem 2 pre-check (exact tests only)  ->  polynomial data (lift, abstract)
+               ->  program (sos | vertex | grid)  ->  solve  ->  W, Y, constants
+               ->  sampled re-check with the original functions  ->  SimilarityResult
+
+A result is "certified" only when the solver reports optimal, the program was a proof on the
+whole domain (sos or vertex), and the sampled re-check passes.  On failure the necessary
+condition of Theorem 2 is tested (with an SOS search) and the diagnosis says what to try.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import sympy as sp
+
+from ..poly import PolynomialMatrix
+from ..systems import Domain, System, composite
+from .build import Built, build_grid, build_symbolic, vertex_modes
+from .check import sampled_check
+from .errors import KILLING_MOVED, NOT_A_STATE, KillingError, MethodError, SimilarityError
+from .necessary import NecessaryResult, check_necessary
+from .objective import FLOOR, ObjectiveSpec, objective_spec
+from .problem import polynomial_data
+from .result import NOT_A_PROOF, SimilarityResult
+
+METHODS = ("sos", "vertex", "grid", "auto")
+
+
+def _states(names, comp, role: str) -> list[sp.Symbol]:
+    by_name = {s.name: s for s in comp.x}
+    out = []
+    for v in names:
+        name = v.name if isinstance(v, sp.Symbol) else str(v)
+        if name not in by_name:
+            raise SimilarityError(NOT_A_STATE.format(role=role, name=name,
+                                                     states=list(by_name)))
+        if by_name[name] not in out:
+            out.append(by_name[name])
+    return out
+
+
+def _killing_states(comp, W_degree, W_variables, notes) -> list[sp.Symbol]:
+    """States W may depend on: none moved by a constant column of E (Killing condition)."""
+    E = comp.E
+    moved = {}
+    for i in range(comp.qd):
+        col = E[:, i]
+        if col.free_symbols:
+            continue
+        for k, x in enumerate(comp.x):
+            if col[k] != 0:
+                moved.setdefault(x, (k, i, col[k]))
+    allowed = [x for x in comp.x if x not in moved]
+    if not W_degree:
+        if W_variables:
+            notes.append("W_variables ignored: W_degree = 0 (W constant)")
+        return []
+    if W_variables is None:
+        notes.append(f"W may depend on {[x.name for x in allowed]} (every state that no constant "
+                     "column of Ed moves)")
+        return allowed
+    chosen = _states(W_variables, comp, "W_variables")
+    for x in chosen:
+        if x in moved:
+            k, i, value = moved[x]
+            raise KillingError(KILLING_MOVED.format(state=x.name, column=i, row=k - comp.sigma1.n,
+                                                    value=value,
+                                                    allowed=[a.name for a in allowed]))
+    return chosen
+
+
+def _y_states(comp, Y_degree, Y_variables, notes) -> list[sp.Symbol]:
+    if not Y_degree or not comp.qd:
+        if Y_variables:
+            notes.append("Y_variables ignored: " + ("Y_degree = 0 (Y constant)" if comp.qd
+                                                   else "Σ2 has no driving input"))
+        return []
+    if Y_variables is None:
+        notes.append("Y may depend on every state (give Y_variables to restrict it)")
+        return list(comp.x)
+    return _states(Y_variables, comp, "Y_variables")
+
+
+def _polynomial_matrix(res, expr, names) -> PolynomialMatrix:
+    """A solved expression as a PolynomialMatrix over ``names`` (its own variables only)."""
+    P = res.polynomial(expr)
+    idx = [P.variables.index(v) for v in names]
+    rest = [j for j in range(len(P.variables)) if j not in idx]
+    if rest and P.exponents[:, rest].any():
+        raise RuntimeError("a solved W or Y depends on variables outside its chart")
+    return PolynomialMatrix(tuple(names), P.exponents[:, idx], P.coefficients)
+
+
+def _suggestions(necessary: NecessaryResult | None, status: str, spec: ObjectiveSpec,
+                 W_degree: int, Y_degree: int) -> str:
+    tips = []
+    if necessary is not None and necessary.fails:
+        tips.append("give Σ1 a stabilising feedback (u1 = K x1 + v, which keeps the input "
+                    "count) so that it contracts, or shrink the domain to a region where it does")
+    else:
+        if status == "solver_failed":
+            tips.append("numerical trouble: try solver='scs', a larger margin, or rescale the "
+                        "states")
+        tips.append(f"raise Y_degree (now {Y_degree}) or W_degree (now {W_degree})")
+        if not spec.weights and not spec.maximize_eta:
+            tips.append("relax the constants: larger gamma, delta, mu or smaller eta (or "
+                        "minimize='gamma' / maximize='eta' to let the program choose)")
+        tips.append("shrink the domain, or change Ed (more driving directions)")
+    return "What to try: " + "; ".join(tips) + "."
+
+
+def certify(sigma1: System, sigma2: System, domain: Domain | None = None, W_degree: int = 0,
+            Y_degree: int = 0, Y_variables=None, method: str = "sos", minimize=None,
+            fixed=None, embedding=None, margin: float = 1e-6, solver: str = "clarabel", *,
+            W_variables=None, maximize=None, grid=7, vertices: bool = True,
+            schur: bool = True, precheck: bool = True, check_points: int = 2000,
+            seed: int = 0, user_bounds=None, max_vertices: int = 64,
+            solve_options: dict | None = None) -> SimilarityResult:
+    """Search a certificate of Theorem 1 that Σ2 is (Te, γ, δ)-similar to Σ1 on ``domain``.
+
+    Parameters
+    ----------
+    W_degree, W_variables : the metric W(x): constant by default; otherwise a polynomial of that
+        degree in the charts of ``W_variables`` (states that no constant column of Ed moves).
+    Y_degree, Y_variables : the multiplier Y(x) (qd × n), likewise; a state used through sin/cos
+        is represented by (sin, cos) with c² eliminated.
+    method : "sos" (proof on the whole domain, exact vertices used where M is multi-affine),
+        "vertex" (only vertices: exact when nothing else remains), "grid" (the paper's method:
+        one LMI per grid point, NOT a proof; ``grid`` = points per axis or a dict), "auto"
+        (vertex when it suffices, else sos).
+    minimize, maximize, fixed : see :mod:`sos_sim.similarity.objective`; η is never left free.
+    margin : M − margin·I and W − margin·I are required to be PSD (recorded).
+    schur : eliminate the constant Q block by a Schur complement when γ, δ, μ are fixed.
+    precheck : run Theorem 2's exact tests first and refuse when they fail.
+    check_points : random domain points for the sampled re-check (0 skips it).
+    """
+    t0 = time.perf_counter()
+    if method not in METHODS:
+        raise MethodError(f"method must be one of {METHODS}, got {method!r}")
+    if not (isinstance(margin, (int, float)) and np.isfinite(margin) and margin > 0):
+        raise SimilarityError(f"margin must be a finite number > 0, got {margin!r}")
+    domain = domain if domain is not None else Domain()
+    comp = composite(sigma1, sigma2, embedding)
+    domain.check_names([s.name for s in comp.x + comp.w])
+    spec = objective_spec(fixed, minimize, maximize)
+    notes = list(spec.notes)
+    W_states = _killing_states(comp, W_degree, W_variables, notes)
+    Y_states = _y_states(comp, Y_degree, Y_variables, notes)
+    if comp.embedding_default and sigma1.n != sigma2.n:
+        notes.append(f"embedding P = [I; 0] ({sigma2.n} x {sigma1.n}) for x* = (x1, P x1)")
+    timings: dict[str, float] = {}
+    base = dict(composite=comp, domain=domain, margin=float(margin), notes=notes,
+                timings=timings)
+
+    if precheck:
+        nec = check_necessary(sigma1, domain, search=False)
+        if nec.fails:
+            timings["total"] = time.perf_counter() - t0
+            text = ("Refused before solving: Theorem 2's necessary condition fails. "
+                    + nec.diagnosis + " " + _suggestions(nec, "infeasible", spec, W_degree,
+                                                         Y_degree))
+            return SimilarityResult("infeasible", method, {}, None, None, {}, diagnosis=text,
+                                    necessary=nec, **base)
+
+    nonconstant = [i for i in range(comp.qd) if comp.E[:, i].free_symbols]
+    t1 = time.perf_counter()
+    if method == "grid":
+        if nonconstant:
+            raise MethodError("grid: Ed depends on the state; the Killing condition is then an "
+                              "identity the grid cannot impose; use method='sos'")
+        built = build_grid(comp, domain, spec, W_states, W_degree, Y_states, Y_degree, margin,
+                           grid, schur)
+    else:
+        mats = {"A": comp.A, "B": comp.B, "C": comp.C, "E": comp.E}
+        for i in nonconstant:
+            mats[f"J{i}"] = comp.E[:, i].jacobian(sp.Matrix(comp.x))
+        pd = polynomial_data(mats, comp.f, comp.x, W_states, list(W_states) + list(Y_states),
+                             domain, order=list(comp.x) + list(comp.w), user_bounds=user_bounds)
+        notes += pd.notes
+        excluded = set(pd.chart_symbols(list(W_states) + list(Y_states)))
+        for k, m in pd.matrices.items():
+            if k == "E" or k.startswith("J"):
+                excluded |= m.free_symbols
+        modes = vertex_modes(pd, excluded, max_vertices) if (vertices or method != "sos") else {}
+        rest = _remaining(pd, modes, excluded)
+        if method == "vertex" and rest:
+            raise MethodError(f"vertex: after taking the vertices of {[v.name for v in modes]}, "
+                              f"M still depends on {rest} (not multi-affine in them, or W/Y "
+                              "depend on them); use method='sos' (it uses these vertices too)")
+        if method == "auto":
+            method = "vertex" if not rest else "sos"
+            notes.append(f"method 'auto' chose {method!r}")
+        built = build_symbolic(comp, pd, spec, W_states, W_degree, Y_states, Y_degree, margin,
+                               modes, schur)
+    timings["setup"] = time.perf_counter() - t1
+    res = built.program.solve(solver, **(solve_options or {}))
+    timings["solve"] = sum(res.timings.values())
+    return _finish(res, built, method, spec, sigma1, domain, W_degree, Y_degree, check_points,
+                   seed, solver, base, t0)
+
+
+def _remaining(pd, modes, excluded) -> list[str]:
+    """Indeterminates the LMI still depends on after the vertices are taken."""
+    used = set()
+    for m in pd.matrices.values():
+        used |= m.free_symbols
+    for e in pd.f.values():
+        used |= e.free_symbols
+    used |= excluded & set(pd.indeterminates)
+    return sorted(v.name for v in used if v not in modes and v in set(pd.indeterminates))
+
+
+def _finish(res, built: Built, method, spec, sigma1, domain, W_degree, Y_degree, check_points,
+            seed, solver, base, t0) -> SimilarityResult:
+    timings, notes = base["timings"], base["notes"]
+    details = dict(built.details)
+    details["solver_status"] = res.solver_status
+    details["attempts"] = [f"{a.solver}/{a.scaling}: {a.status} ({a.solver_status})"
+                           for a in res.attempts]
+    if res.reports:
+        details["max_relative_residual"] = max(r.relative_residual for r in res.reports)
+        details["max_residual"] = max(r.residual for r in res.reports)
+    if not res.solved:
+        status = "infeasible" if res.status in ("infeasible", "infeasible_inaccurate") \
+            else "solver_failed"
+        t2 = time.perf_counter()
+        nec = check_necessary(sigma1, domain, W_degree=W_degree, solver=solver)
+        timings["necessary"] = time.perf_counter() - t2
+        timings["total"] = time.perf_counter() - t0
+        text = (f"The Theorem 1 program ({method}, {details.get('n_lmis')} LMI(s) of size "
+                f"{details.get('lmi_size')}, {spec.describe()}) ended {res.status} "
+                f"({res.solver}: {res.solver_status}). Theorem 2 (necessary condition): "
+                f"{nec.verdict}: {nec.diagnosis} "
+                + _suggestions(nec, status, spec, W_degree, Y_degree))
+        return SimilarityResult(status, method, {}, None, None, {}, diagnosis=text,
+                                necessary=nec, sos=res, details=details, **base)
+    constants = dict(spec.fixed)
+    for k, e in built.scalars.items():
+        value = float(res.value(e))
+        if k == "rho":
+            if value <= base["margin"] * (1 + 1e-6):
+                notes.append(f"eta reached its cap 1/margin = {1 / base['margin']:g}: every "
+                             "larger eta up to that bound is feasible as well")
+            constants["eta"] = 1.0 / max(value, FLOOR)
+        else:
+            if value < FLOOR:
+                notes.append(f"{k} = {value:.3g} from the solver was raised to {FLOOR:g} (M "
+                             "grows with it, so this keeps the certificate)")
+            constants[k] = max(value, FLOOR)
+    constants = {k: constants[k] for k in ("gamma", "delta", "mu", "eta")}
+    W = _polynomial_matrix(res, built.W, built.W_names)
+    W = PolynomialMatrix(W.variables, W.exponents, 0.5 * (W.coefficients +
+                                                          np.swapaxes(W.coefficients, 1, 2)))
+    Y = _polynomial_matrix(res, built.Y, built.Y_names) if built.Y is not None else None
+    if not W.variables:
+        eig = np.linalg.eigvalsh(W.coefficients.sum(axis=0))
+        details["W_eigenvalues"] = [float(eig[0]), float(eig[-1])]
+    variables = {name: _text(built.meaning.get(name, name))
+                 for name in list(built.W_names) + list(built.Y_names)}
+    check = None
+    if check_points:
+        t2 = time.perf_counter()
+        check = sampled_check(base["composite"], domain, W, Y, built.meaning, constants,
+                              n=check_points, seed=seed)
+        timings["check"] = time.perf_counter() - t2
+        notes += check.notes
+    timings["total"] = time.perf_counter() - t0
+    rr = details.get("max_residual", 0.0)
+    if method != "grid" and rr > 0.1 * base["margin"]:
+        notes.append(f"thin: the largest SOS residual {rr:.3g} is not small against the margin "
+                     f"{base['margin']:g}")
+    if method == "grid":
+        text = NOT_A_PROOF + "." + ("" if check is None else " Between the points: "
+                                    + check.describe() + ".")
+        return SimilarityResult("grid_feasible", method, constants, W, Y, variables,
+                                diagnosis=text, check=check, sos=res, details=details, **base)
+    if check is not None and not check.passed:
+        text = ("The solver reported optimal, but the sampled re-check with the original "
+                f"functions failed: {check.describe()}. The solution is not trusted; "
+                "try a larger margin or solver='scs'.")
+        return SimilarityResult("solver_failed", method, constants, W, Y, variables,
+                                diagnosis=text, check=check, sos=res, details=details, **base)
+    return SimilarityResult("certified", method, constants, W, Y, variables, diagnosis="",
+                            check=check, sos=res, details=details, **base)
+
+
+def _text(expr) -> str:
+    from ..systems.parse import expr_to_str
+
+    return expr_to_str(expr) if isinstance(expr, sp.Basic) else str(expr)
