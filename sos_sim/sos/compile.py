@@ -28,7 +28,7 @@ class Scaling:
 
     mode: str
     row_equilibration: bool = True
-    free_scale: np.ndarray | None = None
+    free_map: sps.csr_matrix | None = None  # z_free = free_map @ z'_free
     congruence: dict[int, np.ndarray] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
 
@@ -52,8 +52,8 @@ class CompiledProgram:
         if self.free_var is not None:
             if self.free_var.value is None:
                 return None
-            scale = self.scaling.free_scale
-            z[self.free_columns] = self.free_var.value * (scale if scale is not None else 1.0)
+            K = self.scaling.free_map
+            z[self.free_columns] = self.free_var.value if K is None else K @ self.free_var.value
         for block, var in zip(self.blocks, self.gram_vars):
             if var.value is None:
                 return None
@@ -110,7 +110,7 @@ def make_scaling(prog, mode: str, preconditioner=None) -> Scaling:
     free = np.concatenate([np.arange(b.start, b.start + b.n_cols) for b in prog.free_blocks]) \
         if prog.free_blocks else np.zeros(0, dtype=int)
     if free.size:
-        sc.free_scale = np.concatenate([_free_scale(b, z_prev) for b in prog.free_blocks])
+        sc.free_map = sps.block_diag([_free_map(b, z_prev) for b in prog.free_blocks], format="csr")
     for block in prog.psd_blocks:
         G = symmetric_from_upper(z_prev[block.columns], block.k)
         sc.congruence[id(block)] = _congruence_factor(G, block.k)
@@ -118,19 +118,34 @@ def make_scaling(prog, mode: str, preconditioner=None) -> Scaling:
     return sc
 
 
-def _free_scale(block, z_prev: np.ndarray) -> np.ndarray:
-    """Column scales for one free block: ``sqrt(|W_ii W_jj|)`` for the entries of a symmetric
-    matrix (a diagonal congruence), the entries' own magnitudes otherwise; floored."""
-    vals = np.abs(z_prev[block.start : block.start + block.n_cols])
-    top = vals.max(initial=0.0)
+def _free_map(block, z_prev: np.ndarray) -> sps.csr_matrix:
+    """Change of coordinates for one free block, from its previous value.
+
+    A symmetric matrix variable W gets the congruence W = T W' Tᵀ with T = W_prev^{1/2}
+    (diagonal ``sqrt(|W_ii W_jj|)`` for large blocks); other blocks a diagonal scaling by the
+    magnitudes of their entries.  Both are floored so that no column is scaled to zero.
+    """
+    vals = z_prev[block.start : block.start + block.n_cols]
+    top = np.abs(vals).max(initial=0.0)
     if top == 0:
-        return np.ones(block.n_cols)
+        return sps.identity(block.n_cols, format="csr")
     n = getattr(block, "symmetric_size", None)
     if n:
+        W = symmetric_from_upper(vals, n)
+        if n <= CONGRUENCE_MAX_BLOCK:
+            return sps.csr_matrix(_upper_congruence(_congruence_factor(W, n)))
         i, j = upper_pairs(n)
-        d = np.maximum(symmetric_from_upper(vals, n).diagonal(), 1e-6 * top)
-        return np.sqrt(d[i] * d[j])
-    return np.maximum(vals, 1e-3 * top)
+        d = np.maximum(np.abs(W.diagonal()), 1e-6 * top)
+        return sps.diags(np.sqrt(d[i] * d[j]), format="csr")
+    return sps.diags(np.maximum(np.abs(vals), 1e-3 * top), format="csr")
+
+
+def _upper_congruence(T: np.ndarray) -> np.ndarray:
+    """Matrix of ``u' ↦ upper(T S(u') Tᵀ)`` on upper-triangle coordinates (``S`` symmetrises)."""
+    a, b = upper_pairs(T.shape[0])
+    i, j = a, b  # columns use the same ordering
+    K = T[a][:, i] * T[b][:, j] + (i != j)[None, :] * (T[a][:, j] * T[b][:, i])
+    return K
 
 
 def _congruence_factor(G: np.ndarray, k: int) -> np.ndarray:
@@ -157,8 +172,8 @@ def compile_program(prog, scaling: Scaling) -> CompiledProgram:
         parts = []
         if free.size:
             Af = A[:, free]
-            if scaling.free_scale is not None:
-                Af = Af @ sps.diags(scaling.free_scale)
+            if scaling.free_map is not None:
+                Af = Af @ scaling.free_map
             parts.append(sps.csr_matrix(Af))
         for block in prog.psd_blocks:
             Ab = sps.csr_matrix(A[:, block.columns]) @ _selection(block.k)

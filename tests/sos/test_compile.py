@@ -5,7 +5,7 @@ import pytest
 import sympy as sp
 
 from sos_sim.sos import SOSProgram
-from sos_sim.sos.compile import _congruence_factor, _free_scale, compile_program, make_scaling
+from sos_sim.sos.compile import _congruence_factor, _free_map, compile_program, make_scaling
 from sos_sim.sos.gram import symmetric_from_upper, upper_pairs
 from sos_sim.sos.result import SOSResult
 
@@ -38,8 +38,9 @@ def set_cvxpy_values(compiled, z_target):
     """Write into the cvxpy variables the scaled point that represents ``z_target``."""
     sc = compiled.scaling
     if compiled.free_var is not None:
-        scale = sc.free_scale if sc.free_scale is not None else 1.0
-        compiled.free_var.save_value(z_target[compiled.free_columns] / scale)
+        target = z_target[compiled.free_columns]
+        value = target if sc.free_map is None else np.linalg.solve(sc.free_map.toarray(), target)
+        compiled.free_var.save_value(value)
     for block, var in zip(compiled.blocks, compiled.gram_vars):
         G = symmetric_from_upper(z_target[block.columns], block.k)
         T = sc.congruence.get(id(block))
@@ -82,13 +83,21 @@ def test_scaled_constraints_hold_exactly_at_the_mapped_point():
     assert np.max(np.abs(eq.residual)) < 1e-7
 
 
-def test_free_scale_of_a_symmetric_block_is_a_diagonal_congruence():
+def test_free_map_of_a_symmetric_block_is_the_congruence_by_the_square_root():
     prog, W, _ = small_program()
     block = prog.free_blocks[0]
     assert block.symmetric_size == 2
     z = np.zeros(prog.n_cols)
-    z[block.start : block.start + 3] = [4.0, 0.0, 9.0]  # W = diag(4, 9)
-    np.testing.assert_allclose(_free_scale(block, z), [4.0, 6.0, 9.0])
+    W_prev = np.array([[4.0, 1.0], [1.0, 9.0]])
+    z[block.start : block.start + 3] = [4.0, 1.0, 9.0]
+    K = _free_map(block, z).toarray()
+    # the previous W is the image of the identity: W_prev = T I Tᵀ
+    np.testing.assert_allclose(K @ np.array([1.0, 0.0, 1.0]), [4.0, 1.0, 9.0], rtol=1e-9)
+    # and any symmetric W' maps to T W' Tᵀ
+    T = _congruence_factor(W_prev, 2)
+    Wp = np.array([[2.0, -0.5], [-0.5, 3.0]])
+    expected = T @ Wp @ T.T
+    np.testing.assert_allclose(K @ np.array([2.0, -0.5, 3.0]), expected[[0, 0, 1], [0, 1, 1]], rtol=1e-9)
 
 
 def test_congruence_factor_reproduces_the_previous_gram():
