@@ -11,6 +11,7 @@ The text is tokenised by hand and parsed by recursive descent into a small immut
 own; nothing is ever passed to ``eval``/``exec``/sympy.  Limits: 20 000 characters, nesting depth
 100, |exponent| <= 64, finite constants.  Sums and products are n-ary (flat), so long sums do not
 make deep trees.  Constant sub-expressions are folded, which is how parameters disappear.
+The AST and its simplifying constructors are in :mod:`.nodes`.
 """
 
 from __future__ import annotations
@@ -18,176 +19,21 @@ from __future__ import annotations
 import math
 import re
 from collections.abc import Collection, Mapping, Sequence
-from dataclasses import dataclass
-from typing import Union
 
 import numpy as np
 
 from .errors import CertificateExpressionError, short
+from .nodes import (CONSTANTS, FUNCTIONS, MAX_EXPONENT, ONE, RESERVED, ZERO, Add, Call, Div,
+                    Mul, Neg, Node, Num, Pow, Sub, Var, add, call, div, free_names,
+                    is_valid_name, mul, neg, power, sub, to_text, _num)
+
+__all__ = ["MAX_LENGTH", "MAX_DEPTH", "MAX_EXPONENT", "FUNCTIONS", "RESERVED", "Node", "Num",
+           "Var", "Neg", "Add", "Sub", "Mul", "Div", "Pow", "Call", "parse_expression",
+           "evaluate", "evaluate_many", "differentiate", "free_names", "to_text",
+           "is_valid_name"]
 
 MAX_LENGTH = 20000
 MAX_DEPTH = 100
-MAX_EXPONENT = 64
-FUNCTIONS = ("sin", "cos", "tan", "exp", "log", "sqrt", "abs", "sign", "tanh")
-CONSTANTS = {"pi": math.pi}
-RESERVED = frozenset(FUNCTIONS) | frozenset(CONSTANTS)
-NAME_RE = re.compile(r"[^\W\d]\w*")
-
-
-# --- the AST ------------------------------------------------------------------------------
-@dataclass(frozen=True, slots=True)
-class Num:
-    value: float
-
-
-@dataclass(frozen=True, slots=True)
-class Var:
-    name: str
-
-
-@dataclass(frozen=True, slots=True)
-class Neg:
-    arg: "Node"
-
-
-@dataclass(frozen=True, slots=True)
-class Add:
-    terms: tuple["Node", ...]
-
-
-@dataclass(frozen=True, slots=True)
-class Sub:
-    left: "Node"
-    right: "Node"
-
-
-@dataclass(frozen=True, slots=True)
-class Mul:
-    factors: tuple["Node", ...]
-
-
-@dataclass(frozen=True, slots=True)
-class Div:
-    left: "Node"
-    right: "Node"
-
-
-@dataclass(frozen=True, slots=True)
-class Pow:
-    base: "Node"
-    exponent: int | float
-
-
-@dataclass(frozen=True, slots=True)
-class Call:
-    func: str
-    arg: "Node"
-
-
-Node = Union[Num, Var, Neg, Add, Sub, Mul, Div, Pow, Call]
-ZERO, ONE = Num(0.0), Num(1.0)
-
-
-# --- smart constructors: fold constants, drop 0 and 1 -------------------------------------
-def _num(value: float, what: str) -> Num:
-    if not math.isfinite(value):
-        raise CertificateExpressionError(f"the constant {what} is not a finite number")
-    return Num(float(value) + 0.0)  # + 0.0 turns -0.0 into 0.0
-
-
-def neg(a: Node) -> Node:
-    if isinstance(a, Num):
-        return Num(-a.value + 0.0)
-    return a.arg if isinstance(a, Neg) else Neg(a)
-
-
-def add(*terms: Node) -> Node:
-    flat: list[Node] = []
-    const = 0.0
-    for t in terms:
-        for u in (t.terms if isinstance(t, Add) else (t,)):
-            if isinstance(u, Num):
-                const += u.value
-            else:
-                flat.append(u)
-    if const != 0.0 or not flat:
-        flat.append(_num(const, "of a sum"))
-    return flat[0] if len(flat) == 1 else Add(tuple(flat))
-
-
-def sub(a: Node, b: Node) -> Node:
-    if isinstance(b, Num) and isinstance(a, Num):
-        return _num(a.value - b.value, "of a difference")
-    if b == ZERO:
-        return a
-    return neg(b) if a == ZERO else Sub(a, b)
-
-
-def mul(*factors: Node) -> Node:
-    flat: list[Node] = []
-    const = 1.0
-    for f in factors:
-        for u in (f.factors if isinstance(f, Mul) else (f,)):
-            if isinstance(u, Num):
-                const *= u.value
-            elif isinstance(u, Neg):
-                const, u = -const, u.arg
-                flat.extend(u.factors if isinstance(u, Mul) else (u,))
-            else:
-                flat.append(u)
-    const = _num(const, "of a product").value
-    if const == 0.0 or not flat:
-        return Num(const)
-    out = flat[0] if len(flat) == 1 else Mul(tuple(flat))
-    if const == 1.0:
-        return out
-    return neg(out) if const == -1.0 else Mul((Num(const), *flat))
-
-
-def div(a: Node, b: Node) -> Node:
-    if isinstance(b, Num):
-        if b.value == 0.0:
-            raise CertificateExpressionError("division by the constant 0")
-        return a if b.value == 1.0 else mul(a, _num(1.0 / b.value, f"1/{b.value!r}"))
-    return ZERO if a == ZERO else Div(a, b)
-
-
-def power(base: Node, exponent: float) -> Node:
-    if not math.isfinite(exponent) or abs(exponent) > MAX_EXPONENT:
-        raise CertificateExpressionError(
-            f"the exponent {short(exponent)} is not allowed; |exponent| must be at most {MAX_EXPONENT}")
-    k: int | float = int(exponent) if float(exponent).is_integer() else float(exponent)
-    if k == 0:
-        return ONE
-    if k == 1:
-        return base
-    if isinstance(base, Num):
-        try:
-            value = base.value ** k
-        except (OverflowError, ZeroDivisionError):
-            raise CertificateExpressionError(
-                f"the constant {base.value!r}**{k!r} is outside double range") from None
-        if isinstance(value, complex):
-            raise CertificateExpressionError(f"the constant {base.value!r}**{k!r} is not real")
-        return _num(value, f"{base.value!r}**{k!r}")
-    return Pow(base, k)
-
-
-_MATH = {"sin": math.sin, "cos": math.cos, "tan": math.tan, "exp": math.exp, "log": math.log,
-         "sqrt": math.sqrt, "abs": abs, "sign": lambda v: float(np.sign(v)), "tanh": math.tanh}
-
-
-def call(func: str, arg: Node) -> Node:
-    if func not in _MATH:
-        raise CertificateExpressionError(f"unknown function {func!r}; allowed: {' '.join(FUNCTIONS)}")
-    if isinstance(arg, Num):
-        try:
-            return _num(_MATH[func](arg.value), f"{func}({arg.value!r})")
-        except (ValueError, OverflowError):
-            raise CertificateExpressionError(
-                f"the constant {func}({arg.value!r}) is undefined or outside double range") from None
-    return Call(func, arg)
-
 
 # --- tokenizer and parser -----------------------------------------------------------------
 _TOKEN = re.compile(r"\s*(?:(?P<num>(?:\d+\.\d*|\.\d+|\d+)(?:[eE][+-]?\d+)?)"
@@ -230,10 +76,15 @@ class _Parser:
 
     @staticmethod
     def found(tok: tuple[str, str, int]) -> str:
-        return "the end of the text" if tok[0] == "end" else repr(tok[1])
+        return "end of text" if tok[0] == "end" else repr(tok[1])
 
     def parse(self) -> Node:
-        node = self.expr(0)
+        try:
+            node = self.expr(0)
+        except CertificateExpressionError as exc:
+            if str(exc).startswith("expression "):
+                raise
+            raise self.error(str(exc)) from None  # from a smart constructor: add the text
         if self.peek()[0] != "end":
             raise self.error(f"unexpected {self.found(self.peek())}")
         return node
@@ -416,7 +267,7 @@ def _diff(node: Node, name: str, memo: dict[int, Node]) -> Node:
         out = sub(div(da, node.right), div(mul(node.left, db), power(node.right, 2)))
     elif isinstance(node, Pow):
         k = node.exponent
-        out = mul(Num(float(k)), power(node.base, k - 1), d(node.base))
+        out = mul(Num(float(k)), power(node.base, k - 1, math.inf), d(node.base))
     elif isinstance(node, Call):
         out = mul(_outer(node), d(node.arg)) if d(node.arg) != ZERO else ZERO
     else:
@@ -447,54 +298,3 @@ def _outer(node: Call) -> Node:
     if f == "tanh":
         return sub(ONE, power(node, 2))
     raise TypeError(f"unknown function {f!r}")
-
-
-# --- helpers ------------------------------------------------------------------------------
-def free_names(node: Node) -> frozenset[str]:
-    """The variable names ``node`` depends on."""
-    out: set[str] = set()
-    stack = [node]
-    while stack:
-        n = stack.pop()
-        if isinstance(n, Var):
-            out.add(n.name)
-        elif isinstance(n, (Neg, Call)):
-            stack.append(n.arg)
-        elif isinstance(n, Pow):
-            stack.append(n.base)
-        elif isinstance(n, (Sub, Div)):
-            stack.extend((n.left, n.right))
-        elif isinstance(n, Add):
-            stack.extend(n.terms)
-        elif isinstance(n, Mul):
-            stack.extend(n.factors)
-    return frozenset(out)
-
-
-def to_text(node: Node) -> str:
-    """Text of ``node`` in the grammar (floats with full precision; parses back to the same value)."""
-    if isinstance(node, Num):
-        return repr(node.value) if node.value >= 0 else f"({node.value!r})"
-    if isinstance(node, Var):
-        return node.name
-    if isinstance(node, Neg):
-        return f"(-{to_text(node.arg)})"
-    if isinstance(node, Add):
-        return "(" + " + ".join(to_text(t) for t in node.terms) + ")"
-    if isinstance(node, Sub):
-        return f"({to_text(node.left)} - {to_text(node.right)})"
-    if isinstance(node, Mul):
-        return "(" + "*".join(to_text(f) for f in node.factors) + ")"
-    if isinstance(node, Div):
-        return f"({to_text(node.left)}/{to_text(node.right)})"
-    if isinstance(node, Pow):
-        return f"({to_text(node.base)}**{node.exponent!r})" if node.exponent >= 0 \
-            else f"({to_text(node.base)}**({node.exponent!r}))"
-    if isinstance(node, Call):
-        return f"{node.func}({to_text(node.arg)})"
-    raise TypeError(f"not an expression node: {node!r}")
-
-
-def is_valid_name(name: object) -> bool:
-    """A name the grammar can spell: an identifier that is not a function or ``pi``."""
-    return isinstance(name, str) and NAME_RE.fullmatch(name) is not None and name not in RESERVED

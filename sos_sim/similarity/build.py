@@ -22,7 +22,7 @@ from ..sos import AffineExpr, SOSProgram
 from ..systems import Composite, Domain, lift_trig
 from .check import vectorise
 from .errors import GRID_NEEDS_BOX, MethodError
-from .lmi import Constants, directional_derivative, evaluate_at, killing_residual, \
+from .lmi import Congruence, Constants, as_polynomial, directional_derivative, evaluate_at, killing_residual, \
     metric_derivative, theorem1_matrix
 from .objective import ObjectiveSpec
 from .problem import Chart, PolynomialData, chart_basis
@@ -44,8 +44,12 @@ class Built:
     details: dict = field(default_factory=dict)
 
 
-def decision_constants(prog: SOSProgram, spec: ObjectiveSpec) -> tuple[Constants, dict]:
-    """Constants as numbers (fixed) or scalar decisions (free, >= 0), and the objective."""
+def decision_constants(prog: SOSProgram, spec: ObjectiveSpec,
+                       rho_scale: float = 1.0) -> tuple[Constants, dict]:
+    """Constants as numbers (fixed) or scalar decisions (free, >= 0), and the objective.
+
+    ``rho_scale`` = s² of a :class:`Congruence`: the program's ρ̃ is ρ s² (a free "rho"
+    decision stands for ρ̃)."""
     scalars: dict[str, AffineExpr] = {}
     values = {}
     for k in ("gamma", "delta", "mu"):
@@ -60,7 +64,7 @@ def decision_constants(prog: SOSProgram, spec: ObjectiveSpec) -> tuple[Constants
         prog.add_inequality(scalars["rho"], name="rho >= 0")
         rho = scalars["rho"]
     else:
-        rho = 1.0 / spec.fixed["eta"]
+        rho = rho_scale / spec.fixed["eta"]
     if spec.weights:
         terms = [w * scalars[k] for k, w in spec.weights.items()]
         obj = terms[0]
@@ -122,7 +126,8 @@ def vertex_modes(pd: PolynomialData, excluded: set[sp.Symbol], max_vertices: int
     return out
 
 
-def _killing(prog, comp: Composite, pd: PolynomialData, W: AffineExpr, program_symbols) -> int:
+def _killing(prog, comp: Composite, pd: PolynomialData, W: AffineExpr, program_symbols,
+             cong: Congruence | None) -> int:
     """Equalities L_e W = 0 for the columns of E that are not constant; returns their number."""
     count = 0
     for i in range(comp.qd):
@@ -130,7 +135,10 @@ def _killing(prog, comp: Composite, pd: PolynomialData, W: AffineExpr, program_s
         if key not in pd.matrices:
             continue
         column = {x: pd.matrices["E"][k, i] for k, x in enumerate(comp.x)}
-        res = killing_residual(W, column, pd.matrices[key], pd.charts, program_symbols)
+        J = as_polynomial(pd.matrices[key], program_symbols)
+        if cong is not None:
+            J = cong.jacobian(J)
+        res = killing_residual(W, column, J, pd.charts, program_symbols)
         prog.add_equality(res, name=f"Killing condition, column {i} of Ed")
         count += 1
     return count
@@ -138,21 +146,22 @@ def _killing(prog, comp: Composite, pd: PolynomialData, W: AffineExpr, program_s
 
 def build_symbolic(comp: Composite, pd: PolynomialData, spec: ObjectiveSpec, W_states,
                    W_degree, Y_states, Y_degree, margin: float, vertices: dict,
-                   schur: bool) -> Built:
-    """The sos / vertex program: one (matrix SOS or constant) LMI per vertex assignment."""
+                   schur: bool, cong: Congruence | None = None) -> Built:
+    """The sos / vertex program: one (matrix SOS or constant) LMI per vertex assignment,
+    in the coordinates of ``cong`` when given."""
     chart_syms = set(pd.chart_symbols(list(W_states) + list(Y_states)))
     symbols = [v for v in pd.indeterminates if v not in vertices]
     prog = SOSProgram(symbols)
     W, Y = _metric_and_multiplier(prog, comp, pd.charts, W_states, W_degree, Y_states, Y_degree)
-    constants, scalars = decision_constants(prog, spec)
+    constants, scalars = decision_constants(prog, spec, cong.s ** 2 if cong else 1.0)
     n = comp.n
-    W_m = W - margin * np.eye(n)
+    W_m = W - (cong.W_floor(margin) if cong else margin * np.eye(n))
     if W_states:
         W_vars = [s.name for s in pd.chart_symbols(W_states)]
         prog.add_sos_matrix(W_m, on=pd.set_on(W_vars), name="W >= margin I")
     else:
         prog.add_psd(W_m, name="W >= margin I")
-    n_killing = _killing(prog, comp, pd, W, symbols)
+    n_killing = _killing(prog, comp, pd, W, symbols, cong)
     keys = list(vertices)
     assignments = list(itertools.product(*(vertices[v][1] for v in keys))) or [()]
     info, kinds, grams = None, [], []
@@ -161,8 +170,12 @@ def build_symbolic(comp: Composite, pd: PolynomialData, spec: ObjectiveSpec, W_s
         mats = {k: (m.xreplace(sub) if sub else m) for k, m in pd.matrices.items()}
         f = {s: (e.xreplace(sub) if sub else e) for s, e in pd.f.items()}
         Wdot = metric_derivative(W, f, pd.charts)
-        M, info = theorem1_matrix(mats["A"], mats["B"], mats["C"], comp.D, mats["E"], W, Wdot, Y,
-                                  constants, comp.Q_basis(), symbols, schur=schur)
+        A, B, C, E = (as_polynomial(mats[k], symbols) if mats[k].cols else None
+                      for k in ("A", "B", "C", "E"))
+        if cong is not None:
+            A, B, C, E = cong.apply(A, B, C, E)
+        M, info = theorem1_matrix(A, B, C, comp.D, E, W, Wdot, Y, constants, comp.Q_basis(),
+                                  symbols, schur=schur)
         M = M - margin * np.eye(info.size)
         label = "M" + ("" if not sub else "[" + ", ".join(
             f"{v.name}={x:g}" for v, x in zip(keys, values)) + "]")
@@ -199,7 +212,8 @@ def _grid_axes(symbols, domain: Domain, grid) -> dict[sp.Symbol, np.ndarray]:
 
 
 def build_grid(comp: Composite, domain: Domain, spec: ObjectiveSpec, W_states, W_degree,
-               Y_states, Y_degree, margin: float, grid, schur: bool) -> Built:
+               Y_states, Y_degree, margin: float, grid, schur: bool,
+               cong: Congruence | None = None) -> Built:
     """One constant LMI per grid point with the original functions: NOT a proof."""
     f_w = [comp.f[comp.x.index(s)] for s in W_states]
     exprs = list(comp.A) + list(comp.B) + list(comp.C) + list(comp.E) + f_w
@@ -210,7 +224,8 @@ def build_grid(comp: Composite, domain: Domain, spec: ObjectiveSpec, W_states, W
                   for v in charts[s].symbols]
     prog = SOSProgram(chart_syms)
     W, Y = _metric_and_multiplier(prog, comp, charts, W_states, W_degree, Y_states, Y_degree)
-    constants, scalars = decision_constants(prog, spec)
+    constants, scalars = decision_constants(prog, spec, cong.s ** 2 if cong else 1.0)
+    floor = cong.W_floor(margin) if cong else margin * np.eye(comp.n)
     used = set().union(*(e.free_symbols for e in exprs)) | set(W_states) | set(Y_states)
     axes = _grid_axes(used, domain, grid)
     total = int(np.prod([a.size for a in axes.values()])) if axes else 1
@@ -224,7 +239,7 @@ def build_grid(comp: Composite, domain: Domain, spec: ObjectiveSpec, W_states, W
     dW = {s: directional_derivative(W, {s: sp.Integer(1)}, charts) for s in W_states}
     n = comp.n
     if not W_states:
-        prog.add_psd(W - margin * np.eye(n), name="W >= margin I")
+        prog.add_psd(W - floor, name="W >= margin I")
     info = None
     for i in range(total):
         vals = {}
@@ -242,8 +257,11 @@ def build_grid(comp: Composite, domain: Domain, spec: ObjectiveSpec, W_states, W
                 term = evaluate_at(dW[s], vals) * float(F[i, k, 0])
                 Wdot = term if Wdot is None else Wdot + term
         if W_states:
-            prog.add_psd(Wi - margin * np.eye(n), name=f"W >= margin I @ {i}")
-        M, info = theorem1_matrix(A[i], B[i], C[i], comp.D, E[i], Wi, Wdot, Yi, constants,
+            prog.add_psd(Wi - floor, name=f"W >= margin I @ {i}")
+        Ai, Bi, Ci, Ei = (as_polynomial(X[i]) if X.shape[2] else None for X in (A, B, C, E))
+        if cong is not None:
+            Ai, Bi, Ci, Ei = cong.apply(Ai, Bi, Ci, Ei)
+        M, info = theorem1_matrix(Ai, Bi, Ci, comp.D, Ei, Wi, Wdot, Yi, constants,
                                   comp.Q_basis(), schur=schur)
         prog.add_psd(M - margin * np.eye(info.size), name=f"M @ grid point {i}")
     meaning = {v.name: lift.substitution_back.get(v, v) for v in chart_syms}

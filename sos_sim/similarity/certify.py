@@ -19,7 +19,8 @@ import sympy as sp
 from ..poly import PolynomialMatrix
 from ..systems import Domain, System, composite
 from .build import Built, build_grid, build_symbolic, vertex_modes
-from .check import sampled_check
+from .check import sample_domain, sampled_check, vectorise
+from .lmi import Congruence
 from .errors import KILLING_MOVED, NOT_A_STATE, KillingError, MethodError, SimilarityError
 from .necessary import NecessaryResult, check_necessary
 from .objective import FLOOR, ObjectiveSpec, objective_spec
@@ -27,6 +28,7 @@ from .problem import polynomial_data
 from .result import NOT_A_PROOF, SimilarityResult
 
 METHODS = ("sos", "vertex", "grid", "auto")
+RELAX = 10.0
 
 
 def _states(names, comp, role: str) -> list[sp.Symbol]:
@@ -118,7 +120,7 @@ def certify(sigma1: System, sigma2: System, domain: Domain | None = None, W_degr
             W_variables=None, maximize=None, grid=7, vertices: bool = True,
             schur: bool = True, precheck: bool = True, check_points: int = 2000,
             seed: int = 0, user_bounds=None, max_vertices: int = 64,
-            solve_options: dict | None = None) -> SimilarityResult:
+            conditioning="auto", solve_options: dict | None = None) -> SimilarityResult:
     """Search a certificate of Theorem 1 that Σ2 is (Te, γ, δ)-similar to Σ1 on ``domain``.
 
     Parameters
@@ -136,6 +138,8 @@ def certify(sigma1: System, sigma2: System, domain: Domain | None = None, W_degr
     schur : eliminate the constant Q block by a Schur complement when γ, δ, μ are fixed.
     precheck : run Theorem 2's exact tests first and refuse when they fail.
     check_points : random domain points for the sampled re-check (0 skips it).
+    conditioning : "auto" (on a numerical failure, re-solve in coordinates from an easier
+        problem), "none", or a :class:`~sos_sim.similarity.lmi.Congruence`.
     """
     t0 = time.perf_counter()
     if method not in METHODS:
@@ -171,8 +175,9 @@ def certify(sigma1: System, sigma2: System, domain: Domain | None = None, W_degr
         if nonconstant:
             raise MethodError("grid: Ed depends on the state; the Killing condition is then an "
                               "identity the grid cannot impose; use method='sos'")
-        built = build_grid(comp, domain, spec, W_states, W_degree, Y_states, Y_degree, margin,
-                           grid, schur)
+        def make(sp_, cong):
+            return build_grid(comp, domain, sp_, W_states, W_degree, Y_states, Y_degree, margin,
+                              grid, schur, cong)
     else:
         mats = {"A": comp.A, "B": comp.B, "C": comp.C, "E": comp.E}
         for i in nonconstant:
@@ -193,13 +198,73 @@ def certify(sigma1: System, sigma2: System, domain: Domain | None = None, W_degr
         if method == "auto":
             method = "vertex" if not rest else "sos"
             notes.append(f"method 'auto' chose {method!r}")
-        built = build_symbolic(comp, pd, spec, W_states, W_degree, Y_states, Y_degree, margin,
-                               modes, schur)
+        def make(sp_, cong):
+            return build_symbolic(comp, pd, sp_, W_states, W_degree, Y_states, Y_degree, margin,
+                                  modes, schur, cong)
     timings["setup"] = time.perf_counter() - t1
-    res = built.program.solve(solver, **(solve_options or {}))
-    timings["solve"] = sum(res.timings.values())
-    return _finish(res, built, method, spec, sigma1, domain, W_degree, Y_degree, check_points,
-                   seed, solver, base, t0)
+    built, res, cong, log = _solve(make, spec, conditioning, solver, solve_options or {}, comp,
+                                   domain)
+    timings["build"] = log.pop("build")
+    timings["solve"] = log.pop("solve")
+    built.details["conditioning"] = log
+    return _finish(res, built, cong, method, spec, sigma1, domain, W_degree, Y_degree,
+                   check_points, seed, solver, base, t0)
+
+
+def _relaxed(spec: ObjectiveSpec) -> ObjectiveSpec:
+    """An easier problem of the same structure: fixed γ, δ, μ × 10, fixed η / 10."""
+    fixed = {k: (v / RELAX if k == "eta" else v * RELAX) for k, v in spec.fixed.items()}
+    return ObjectiveSpec(fixed, dict(spec.weights), spec.maximize_eta)
+
+
+def _mean_metric(res, built: Built, domain: Domain, comp) -> np.ndarray:
+    W = _polynomial_matrix(res, built.W, built.W_names)
+    if not W.variables:
+        return W.coefficients.sum(axis=0)
+    points, _ = sample_domain(set(comp.x), domain, 200)
+    values = {z: vectorise(sp.Matrix([[built.meaning.get(z, sp.Symbol(z, real=True))]]),
+                           points, 200)[:, 0, 0] for z in W.variables}
+    return W.evaluate(values).mean(axis=0)
+
+
+def _solve(make, spec: ObjectiveSpec, conditioning, solver: str, opts: dict, comp, domain):
+    """Solve, with the congruence strategy of ``conditioning`` ("auto", "none" or a
+    :class:`Congruence`).  "auto": a direct solve; on a numerical failure, an easier problem
+    (constants relaxed by 10) is solved, its W₀ and ρ₀ give T = W₀^½ and s = ρ^-½, and the
+    target is solved in those coordinates (then the engine's fallback chain)."""
+    log: dict = {"mode": conditioning if isinstance(conditioning, str) else "given",
+                 "attempts": [], "build": 0.0, "solve": 0.0}
+
+    def run(sp_, cong, fallback, label):
+        t = time.perf_counter()
+        built = make(sp_, cong)
+        log["build"] += time.perf_counter() - t
+        res = built.program.solve(solver, fallback=fallback, **opts)
+        log["solve"] += sum(res.timings.values())
+        log["attempts"].append(f"{label}: {res.status} ({res.solver}: {res.solver_status}, "
+                               f"{sum(res.timings.values()):.2f}s)")
+        return built, res
+
+    if isinstance(conditioning, Congruence):
+        built, res = run(spec, conditioning, True, "given congruence")
+        return built, res, conditioning, log
+    if conditioning == "none":
+        built, res = run(spec, None, True, "direct")
+        return built, res, None, log
+    built, res = run(spec, None, False, "direct")
+    if res.solved or res.status == "infeasible":
+        return built, res, None, log
+    rb, rr = run(_relaxed(spec), None, False, "relaxed constants (x10)")
+    if rr.solved:
+        W0 = _mean_metric(rr, rb, domain, comp)
+        rho0 = float(rr.value(rb.scalars["rho"])) if "rho" in rb.scalars else \
+            1.0 / spec.fixed["eta"]
+        cong = Congruence.from_solution(W0, rho0)
+        tb, tr = run(spec, cong, True, "target in coordinates T = W0^(1/2), s = rho0^(-1/2)")
+        if tr.solved or tr.status == "infeasible":
+            return tb, tr, cong, log
+    built, res = run(spec, None, True, "direct with the engine's fallback chain")
+    return built, res, None, log
 
 
 def _remaining(pd, modes, excluded) -> list[str]:
@@ -213,7 +278,7 @@ def _remaining(pd, modes, excluded) -> list[str]:
     return sorted(v.name for v in used if v not in modes and v in set(pd.indeterminates))
 
 
-def _finish(res, built: Built, method, spec, sigma1, domain, W_degree, Y_degree, check_points,
+def _finish(res, built: Built, cong: Congruence | None, method, spec, sigma1, domain, W_degree, Y_degree, check_points,
             seed, solver, base, t0) -> SimilarityResult:
     timings, notes = base["timings"], base["notes"]
     details = dict(built.details)
@@ -242,8 +307,9 @@ def _finish(res, built: Built, method, spec, sigma1, domain, W_degree, Y_degree,
         value = float(res.value(e))
         if k == "rho":
             if value <= base["margin"] * (1 + 1e-6):
-                notes.append(f"eta reached its cap 1/margin = {1 / base['margin']:g}: every "
-                             "larger eta up to that bound is feasible as well")
+                notes.append("rho = 1/eta reached its floor (the margin): eta is capped by the "
+                             "margin, and larger values may be feasible as well")
+            value = value / (cong.s ** 2 if cong else 1.0)
             constants["eta"] = 1.0 / max(value, FLOOR)
         else:
             if value < FLOOR:
@@ -255,6 +321,9 @@ def _finish(res, built: Built, method, spec, sigma1, domain, W_degree, Y_degree,
     W = PolynomialMatrix(W.variables, W.exponents, 0.5 * (W.coefficients +
                                                           np.swapaxes(W.coefficients, 1, 2)))
     Y = _polynomial_matrix(res, built.Y, built.Y_names) if built.Y is not None else None
+    if cong is not None:
+        W = cong.recover_W(W)
+        Y = cong.recover_Y(Y) if Y is not None else None
     if not W.variables:
         eig = np.linalg.eigvalsh(W.coefficients.sum(axis=0))
         details["W_eigenvalues"] = [float(eig[0]), float(eig[-1])]

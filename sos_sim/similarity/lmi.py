@@ -123,6 +123,55 @@ def killing_residual(W: AffineExpr, column: Mapping[sp.Symbol, sp.Expr], jacobia
 
 
 @dataclass
+class Congruence:
+    """New coordinates for the program: W = T W̃ Tᵀ, Y = Ŷ Tᵀ / s (ud scaled by s).
+
+    M ⪰ 0 ⟺ M̃ ⪰ 0 for the congruence diag(T⁻¹, I_p, s I_qd, I): M̃ is the Theorem 1 matrix of
+    Ã = T⁻¹ A T, B̃ = T⁻¹ B, C̃ = C T, Ẽ = T⁻¹ E / s, ρ̃ = ρ s², with Ẇ̃ = Σ ∂W̃/∂x_k f_k (the
+    states themselves do not change) and the Killing Jacobian J̃ = T⁻¹ J T.  Chosen from an
+    easier solve (T = W₀^½, s = ρ₀^-½) it makes the target solve well conditioned.
+    """
+
+    T: np.ndarray
+    s: float = 1.0
+
+    def __post_init__(self):
+        self.T = np.asarray(self.T, dtype=float)
+        self.Ti = np.linalg.inv(self.T)
+
+    @classmethod
+    def from_solution(cls, W0: np.ndarray, rho0: float | None = None) -> "Congruence":
+        w, V = np.linalg.eigh(0.5 * (W0 + W0.T))
+        w = np.maximum(w, 1e-9 * max(float(w.max(initial=0.0)), 1e-300))
+        s = 1.0 / np.sqrt(rho0) if rho0 and rho0 > 0 else 1.0
+        return cls((V * np.sqrt(w)) @ V.T, float(s))
+
+    def apply(self, A: PolynomialMatrix, B: PolynomialMatrix | None, C: PolynomialMatrix,
+              E: PolynomialMatrix | None):
+        A = self.Ti @ A @ self.T
+        B = None if B is None else self.Ti @ B
+        C = C @ self.T
+        E = None if E is None else (self.Ti @ E) * (1.0 / self.s)
+        return A, B, C, E
+
+    def jacobian(self, J: PolynomialMatrix) -> PolynomialMatrix:
+        return self.Ti @ J @ self.T
+
+    def W_floor(self, margin: float) -> np.ndarray:
+        """W ⪰ margin·I  ⟺  W̃ ⪰ margin·T⁻¹T⁻ᵀ."""
+        F = margin * (self.Ti @ self.Ti.T)
+        return 0.5 * (F + F.T)
+
+    def recover_W(self, P: PolynomialMatrix) -> PolynomialMatrix:
+        c = np.einsum("ij,tjk,lk->til", self.T, P.coefficients, self.T)
+        return PolynomialMatrix(P.variables, P.exponents, c)
+
+    def recover_Y(self, P: PolynomialMatrix) -> PolynomialMatrix:
+        c = np.einsum("tij,kj->tik", P.coefficients, self.T) / self.s
+        return PolynomialMatrix(P.variables, P.exponents, c)
+
+
+@dataclass
 class LMIInfo:
     """What :func:`theorem1_matrix` built."""
 

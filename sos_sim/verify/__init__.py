@@ -1,0 +1,16 @@
+"""The independent sampling verifier of similarity certificates.
+
+It imports only :mod:`sos_sim.certificate`, numpy and scipy -- never the polynomial layer, the
+SOS compiler, the similarity builder or sympy -- so it does not trust the code it checks.
+
+    verify_certificate(cert_or_path, VerifyOptions(...)) -> VerifyReport
+"""
+
+from .errors import VerificationError
+from .sampling import corner_points, domain_bounds, sample_batches
+from .theorem1 import ExprMatrix, PolyEval, Theorem1
+from .verifier import VerifyOptions, VerifyReport, verify_certificate
+
+__all__ = ["VerificationError", "corner_points", "domain_bounds", "sample_batches",
+           "ExprMatrix", "PolyEval", "Theorem1", "VerifyOptions", "VerifyReport",
+           "verify_certificate"]
