@@ -110,8 +110,13 @@ def loads_json(text: str | bytes, *, max_depth: int = MAX_JSON_DEPTH, where: str
 
 
 def load_certificate(source: str | bytes | dict, *, max_depth: int = MAX_JSON_DEPTH) -> Certificate:
-    """A certificate from a JSON text or an already loaded object (validated)."""
-    data = source if isinstance(source, dict) else loads_json(source, max_depth=max_depth)
+    """A certificate from a JSON text or an in-memory dict (numpy values allowed), validated.
+
+    A dict goes through a JSON round trip first, so that it gets exactly the checks (and the
+    path-named errors) of a file, and the certificate does not share mutable state with it.
+    """
+    data = _plain_copy(source, max_depth) if isinstance(source, dict) \
+        else loads_json(source, max_depth=max_depth)
     return validate_certificate(data)
 
 
@@ -163,18 +168,23 @@ def _format(value: Any, indent: int) -> str:
     return json.dumps(value, ensure_ascii=False, allow_nan=False)
 
 
+def _plain_copy(data: Any, max_depth: int = MAX_JSON_DEPTH) -> Any:
+    """``data`` with numpy values made plain, through JSON text (non-finite numbers -> errors)."""
+    try:
+        text = json.dumps(data, default=_plain, allow_nan=True)
+    except (TypeError, ValueError, RecursionError) as exc:
+        raise CertificateFileError(f"the certificate cannot be written as JSON: "
+                                   f"{short(str(exc))}") from None
+    return loads_json(text, max_depth=max_depth, where="certificate")
+
+
 def dumps_certificate(cert: Certificate | dict, *, validate: bool = True) -> str:
     """The JSON text of ``cert`` (a Certificate or a format-v1 dict; numpy values allowed).
 
-    With ``validate`` the text is read back with :func:`load_certificate` first, so that what
-    is written is exactly what a reader accepts.
+    With ``validate`` the content is checked with :func:`.schema.validate_certificate` first,
+    so that what is written is exactly what a reader accepts.
     """
-    data = cert.raw if isinstance(cert, Certificate) else cert
-    try:
-        compact = json.dumps(data, default=_plain, allow_nan=False)
-    except (TypeError, ValueError, RecursionError) as exc:
-        raise CertificateFileError(f"the certificate cannot be written as JSON: {exc}") from None
-    plain = loads_json(compact, where="certificate to write")
+    plain = _plain_copy(cert.raw if isinstance(cert, Certificate) else cert)
     if validate:
         validate_certificate(plain)
     return _format(plain, 0) + "\n"

@@ -179,3 +179,17 @@ def test_hostile_content_in_a_file(tmp_path, factories, where, text, error, frag
         read_certificate(path)
     assert fragment in str(info.value)
     assert isinstance(info.value, CertificateError) and isinstance(info.value, ValueError)
+
+
+def test_in_memory_dicts_get_the_checks_of_a_file(factories):
+    data = factories.pair()
+    data["W"]["terms"][0]["coefficients"] = np.array(data["W"]["terms"][0]["coefficients"])
+    cert = load_certificate(data)
+    data["constants"]["eta"] = 5.0  # the certificate keeps its own copy
+    assert cert.constants.eta == 0.1 and cert.raw["constants"]["eta"] == 0.1
+    data["constants"]["eta"] = float("nan")
+    with pytest.raises(CertificateSchemaError, match=r"^\$\.constants\.eta: expected a finite"):
+        load_certificate(data)
+    data["constants"]["eta"] = object()
+    with pytest.raises(CertificateFileError, match="cannot be written as JSON"):
+        load_certificate(data)
