@@ -1,19 +1,104 @@
+"""Exit codes and outputs of the sos-sim command line (0 yes, 1 no, 2 unusable input)."""
+
+import json
+import pathlib
 import subprocess
 import sys
+
+import pytest
 
 from sos_sim import __version__
 from sos_sim.cli import main
 
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+
+SCALAR_SPEC = """
+[sigma1]
+states = ["x1"]
+inputs = ["u1"]
+dynamics = ["-x1 + u1"]
+outputs = ["x1"]
+
+[sigma2]
+states = ["x2"]
+inputs = ["u2"]
+dynamics = ["-2*x2 + u2"]
+outputs = ["x2"]
+driving = [["1"]]
+
+[domain]
+box = { x1 = [-1, 1], x2 = [-1, 1], u1 = [-1, 1], u2 = [-1, 1] }
+
+[certify]
+method = "sos"
+fixed = { gamma = 1.0, delta = 1.0, mu = 1.0, eta = 0.1 }
+"""
+
 
 def test_version_flag(capsys):
-    try:
+    with pytest.raises(SystemExit) as exc:
         main(["--version"])
-    except SystemExit as exc:
-        assert exc.code == 0
+    assert exc.value.code == 0
     assert capsys.readouterr().out.strip() == f"sos-sim {__version__}"
 
 
 def test_console_script_runs_as_module():
     out = subprocess.run([sys.executable, "-m", "sos_sim.cli", "--version"], capture_output=True, text=True)
-    assert out.returncode == 0
-    assert __version__ in out.stdout
+    assert out.returncode == 0 and __version__ in out.stdout
+
+
+def test_help_shows_an_example(capsys):
+    with pytest.raises(SystemExit):
+        main(["certify", "--help"])
+    assert "sos-sim certify" in capsys.readouterr().out
+
+
+@pytest.mark.solver
+def test_check_reports_the_moore_greitzer_diagnosis(capsys):
+    code = main(["check", str(ROOT / "examples" / "moore_greitzer.toml")])
+    out = capsys.readouterr().out
+    assert code == 1
+    assert "imaginary axis" in out and "infeasible" in out
+
+
+def test_unreadable_spec_is_exit_2(tmp_path, capsys):
+    assert main(["check", str(tmp_path / "missing.toml")]) == 2
+    bad = tmp_path / "bad.toml"
+    bad.write_text(SCALAR_SPEC.replace("-x1 + u1", "__import__('os').system('ls')"))
+    assert main(["check", str(bad)]) == 2
+    assert "error" in capsys.readouterr().err
+
+
+@pytest.mark.solver
+def test_certify_verify_inspect_round_trip(tmp_path, capsys):
+    spec = tmp_path / "pair.toml"
+    spec.write_text(SCALAR_SPEC)
+    cert = tmp_path / "pair.json"
+    assert main(["certify", str(spec), "-o", str(cert)]) == 0
+    assert cert.exists()
+    capsys.readouterr()
+    assert main(["verify", str(cert), "--json"]) == 0
+    payload = json.loads(capsys.readouterr().out)
+    assert payload["summary"]["pass"] == 1
+    assert main(["inspect", str(cert)]) == 0
+    assert "constants" in capsys.readouterr().out
+
+    broken = json.loads(cert.read_text())
+    broken["constants"]["eta"] *= 1e3  # a much larger penalty on ud breaks the LMI
+    bad = tmp_path / "broken.json"
+    bad.write_text(json.dumps(broken))
+    garbage = tmp_path / "garbage.json"
+    garbage.write_text('{"format": ')
+    assert main(["verify", str(cert), str(bad)]) == 1
+    assert main(["verify", str(cert), str(garbage)]) == 2
+    text = capsys.readouterr().out
+    assert "1 passed, 1 failed, 0 unreadable" in text and "1 passed, 0 failed, 1 unreadable" in text
+
+
+@pytest.mark.solver
+def test_certify_refuses_an_infeasible_pair(tmp_path):
+    spec = tmp_path / "unstable.toml"
+    spec.write_text(SCALAR_SPEC.replace("-x1 + u1", "x1 + u1"))
+    cert = tmp_path / "never.json"
+    assert main(["certify", str(spec), "-o", str(cert)]) == 1
+    assert not cert.exists()
