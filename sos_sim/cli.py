@@ -91,12 +91,15 @@ def cmd_verify(args) -> int:
     from .certificate import CertificateError
     from .verify import VerificationError, VerifyOptions, verify_certificate
 
-    options = VerifyOptions(seed=args.seed, **({"samples": args.samples} if args.samples else {}))
+    extra = {"samples": args.samples} if args.samples else {}
+    if args.default_bound is not None:
+        extra["default_bound"] = args.default_bound
+    options = VerifyOptions(seed=args.seed, **extra)
     rows, worst = [], 0
     for path in args.certificates:
         try:
             report = verify_certificate(path, options)
-        except (CertificateError, VerificationError, OSError, ValueError) as exc:
+        except (CertificateError, VerificationError, OSError) as exc:
             rows.append({"certificate": path, "status": "unreadable", "error": str(exc)})
             if not args.json:
                 print(f"ERROR {path}: {exc}")
@@ -214,6 +217,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("certificates", nargs="+")
     p.add_argument("--samples", type=int, help="Sobol points per certificate")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--default-bound", type=float,
+                   help="sample names the domain leaves unbounded in [-B, B] (otherwise refused)")
     p.set_defaults(func=cmd_verify)
 
     p = sub.add_parser("check", help="the necessary condition (Theorem 2) on sigma1")
