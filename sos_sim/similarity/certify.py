@@ -231,7 +231,8 @@ def _solve(make, spec: ObjectiveSpec, conditioning, solver: str, opts: dict, com
     """Solve, with the congruence strategy of ``conditioning`` ("auto", "none" or a
     :class:`Congruence`).  "auto": a direct solve; on a numerical failure, an easier problem
     (constants relaxed by 10) is solved, its W₀ and ρ₀ give T = W₀^½ and s = ρ^-½, and the
-    target is solved in those coordinates (then the engine's fallback chain)."""
+    target is solved in those coordinates (with the engine's fallback chain); without a relaxed
+    point, the direct problem is re-solved with that chain."""
     log: dict = {"mode": conditioning if isinstance(conditioning, str) else "given",
                  "attempts": [], "build": 0.0, "solve": 0.0}
 
@@ -255,14 +256,13 @@ def _solve(make, spec: ObjectiveSpec, conditioning, solver: str, opts: dict, com
     if res.solved or res.status == "infeasible":
         return built, res, None, log
     rb, rr = run(_relaxed(spec), None, False, "relaxed constants (x10)")
-    if rr.solved:
+    if rr.z is not None:  # even an inaccurate point is a good change of coordinates
         W0 = _mean_metric(rr, rb, domain, comp)
         rho0 = float(rr.value(rb.scalars["rho"])) if "rho" in rb.scalars else \
             1.0 / spec.fixed["eta"]
         cong = Congruence.from_solution(W0, rho0)
         tb, tr = run(spec, cong, True, "target in coordinates T = W0^(1/2), s = rho0^(-1/2)")
-        if tr.solved or tr.status == "infeasible":
-            return tb, tr, cong, log
+        return tb, tr, cong, log
     built, res = run(spec, None, True, "direct with the engine's fallback chain")
     return built, res, None, log
 

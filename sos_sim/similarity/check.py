@@ -19,11 +19,13 @@ from ..systems import Composite, Domain
 from ..systems.intervals import drop_dirac
 
 CHUNK_ENTRIES = 2e7
+KILLING_TOLERANCE = 1e-6
 
 
 @dataclass
 class SampleCheck:
-    """Smallest eigenvalue of M over sampled points; ``passed`` when >= -tolerance·scale."""
+    """Smallest eigenvalue of M over sampled points; ``passed`` when the smallest eigenvalue
+    after diagonal normalisation is >= -tolerance (a scale-free test)."""
 
     n_points: int
     min_eigenvalue: float
@@ -32,12 +34,14 @@ class SampleCheck:
     worst_point: dict[str, float]
     passed: bool
     tolerance: float
+    killing_residual: float = 0.0
     notes: list[str] = field(default_factory=list)
 
     def describe(self) -> str:
         return (f"sampled check at {self.n_points} points (original functions): λ_min(M) = "
                 f"{self.min_eigenvalue:.3g}, after diagonal normalisation "
-                f"{self.min_eigenvalue_normalised:.3g}, scale max|M_ij| = {self.scale:.3g}: "
+                f"{self.min_eigenvalue_normalised:.3g}, scale max|M_ij| = {self.scale:.3g}, "
+                f"Killing residual {self.killing_residual:.2g}: "
                 + ("passed" if self.passed else "FAILED at " + ", ".join(
                     f"{k} = {v:.6g}" for k, v in self.worst_point.items())))
 
@@ -96,37 +100,74 @@ def vectorise(matrix: sp.Matrix, points: Mapping[str, np.ndarray], N: int) -> np
     return out
 
 
-def theorem1_at(comp: Composite, W: PolynomialMatrix, Y: PolynomialMatrix | None,
-                meaning: Mapping[str, sp.Expr], constants: Mapping[str, float],
-                points: Mapping[str, np.ndarray]) -> np.ndarray:
-    """The full matrix M of Theorem 1 at every point: array (N, k, k)."""
-    N = len(next(iter(points.values()))) if points else 1
-    var_values = {}
+def _variable_values(W, Y, meaning, points, N) -> dict[str, np.ndarray]:
+    out = {}
     for z in set(W.variables) | set(Y.variables if Y is not None else ()):
         m = meaning.get(z, sp.Symbol(z, real=True))
-        var_values[z] = vectorise(sp.Matrix([[m]]), points, N)[:, 0, 0]
-    A = vectorise(comp.A, points, N)
-    B = vectorise(comp.B, points, N)
-    C = vectorise(comp.C, points, N)
-    E = vectorise(comp.E, points, N)
-    n, qd, p, nw = comp.n, comp.qd, comp.p, comp.nw
-    Wv = W.evaluate(var_values) if W.variables else np.broadcast_to(W.evaluate(np.zeros((1, 0)))[0],
-                                                                    (N, n, n))
-    Wdot = np.zeros((N, n, n))
+        out[z] = vectorise(sp.Matrix([[m]]), points, N)[:, 0, 0]
+    return out
+
+
+def _values(P: PolynomialMatrix, var_values, N) -> np.ndarray:
+    if P.variables:
+        return P.evaluate({z: var_values[z] for z in P.variables})
+    return np.broadcast_to(P.evaluate(np.zeros((1, 0)))[0], (N,) + P.shape)
+
+
+def _along(W, x, v, meaning, var_values, points, N) -> np.ndarray:
+    """Σ_z ∂W/∂z (∇z · v): the derivative of W(x) along the vector field v (sympy column)."""
+    n = W.shape[0]
+    out = np.zeros((N, n, n))
     for z in W.variables:
         dW = W.diff(z)
         if dW.n_terms == 0:
             continue
         m = meaning.get(z, sp.Symbol(z, real=True))
-        zdot = sum((sp.diff(m, x) * comp.f[k] for k, x in enumerate(comp.x)), sp.S.Zero)
+        zdot = sum((sp.diff(m, xk) * v[k] for k, xk in enumerate(x)), sp.S.Zero)
+        if zdot == 0:
+            continue
         zd = vectorise(sp.Matrix([[zdot]]), points, N)[:, 0, 0]
-        Wdot += dW.evaluate(var_values) * zd[:, None, None]
+        out += dW.evaluate({z: var_values[z] for z in dW.variables}) * zd[:, None, None]
+    return out
+
+
+def killing_residual_at(comp: Composite, W: PolynomialMatrix, meaning: Mapping[str, sp.Expr],
+                        points: Mapping[str, np.ndarray]) -> float:
+    """max over columns e of Ed and points of |L_e W| / max|W|, L_e W = ∂_e W − J W − W Jᵀ."""
+    N = len(next(iter(points.values()))) if points else 1
+    var_values = _variable_values(W, None, meaning, points, N)
+    Wv = _values(W, var_values, N)
+    scale = max(float(np.abs(Wv).max(initial=0.0)), 1e-300)
+    worst = 0.0
+    for i in range(comp.qd):
+        e = comp.E[:, i]
+        R = _along(W, comp.x, e, meaning, var_values, points, N)
+        if e.free_symbols:
+            J = vectorise(e.jacobian(sp.Matrix(comp.x)), points, N)
+            JW = J @ Wv
+            R = R - JW - np.swapaxes(JW, 1, 2)
+        worst = max(worst, float(np.abs(R).max(initial=0.0)) / scale)
+    return worst
+
+
+def theorem1_at(comp: Composite, W: PolynomialMatrix, Y: PolynomialMatrix | None,
+                meaning: Mapping[str, sp.Expr], constants: Mapping[str, float],
+                points: Mapping[str, np.ndarray]) -> np.ndarray:
+    """The full matrix M of Theorem 1 at every point: array (N, k, k)."""
+    N = len(next(iter(points.values()))) if points else 1
+    var_values = _variable_values(W, Y, meaning, points, N)
+    A = vectorise(comp.A, points, N)
+    B = vectorise(comp.B, points, N)
+    C = vectorise(comp.C, points, N)
+    E = vectorise(comp.E, points, N)
+    n, qd, p, nw = comp.n, comp.qd, comp.p, comp.nw
+    Wv = _values(W, var_values, N)
+    Wdot = _along(W, comp.x, comp.f, meaning, var_values, points, N)
     AW = A @ Wv
     X = Wdot - AW - np.swapaxes(AW, 1, 2)
     G = C @ Wv
     if qd:
-        Yv = Y.evaluate(var_values) if Y.variables else np.broadcast_to(
-            Y.evaluate(np.zeros((1, 0)))[0], (N, qd, n))
+        Yv = _values(Y, var_values, N)
         EY = E @ Yv
         X = X - EY - np.swapaxes(EY, 1, 2)
         G = G + np.concatenate([np.zeros((N, p, n)), Yv], axis=1)
@@ -158,7 +199,8 @@ def sampled_check(comp: Composite, domain: Domain, W: PolynomialMatrix,
                   Y: PolynomialMatrix | None, meaning: Mapping[str, sp.Expr],
                   constants: Mapping[str, float], n: int = 2000, seed: int = 0,
                   tolerance: float = 1e-7) -> SampleCheck:
-    """Evaluate M at ``n`` random domain points; passed when λ_min >= -tolerance·max|M_ij|."""
+    """Evaluate M at ``n`` random domain points; passed when the smallest eigenvalue of the
+    diagonally normalised D^{-1/2} M D^{-1/2} (unit diagonal) is >= -tolerance."""
     symbols = set(comp.x) | set(comp.w)
     points, notes = sample_domain(symbols, domain, n, seed)
     N = len(next(iter(points.values())))
@@ -175,5 +217,7 @@ def sampled_check(comp: Composite, domain: Domain, W: PolynomialMatrix,
             worst, where = float(raw[i]), s + i
         worst_norm = min(worst_norm, float(norm.min(initial=np.inf)))
     point = {v: float(a[where]) for v, a in points.items()}
-    passed = bool(worst >= -tolerance * max(scale, 1e-300))
-    return SampleCheck(N, worst, worst_norm, scale, point, passed, tolerance, notes)
+    few = {v: a[:200] for v, a in points.items()}
+    killing = killing_residual_at(comp, W, meaning, few) if comp.qd else 0.0
+    passed = bool(worst_norm >= -tolerance and killing <= KILLING_TOLERANCE)
+    return SampleCheck(N, worst, worst_norm, scale, point, passed, tolerance, killing, notes)

@@ -12,6 +12,7 @@ proved on the set holds on the domain.  A state that W or Y may depend on is rep
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 
@@ -111,6 +112,19 @@ def chart_basis(charts: Mapping[sp.Symbol, Chart], states: Sequence[sp.Symbol], 
             exps = exps[exps[:, j + 1] <= 1]
         j += len(charts[s].symbols)
     return mono.remap_columns(exps, names, tuple(program_variables))
+
+
+def _trig_range(func, box: tuple[float, float] | None) -> tuple[float, float]:
+    """An interval containing {func(t) : t in box} (sin or cos; outward rounded)."""
+    if box is None or box[1] - box[0] >= 2 * math.pi:
+        return -1.0, 1.0
+    a, b = box
+    shift = math.pi / 2 if func is math.sin else 0.0
+    ks = range(math.ceil((a - shift) / math.pi), math.floor((b - shift) / math.pi) + 1)
+    values = [func(a), func(b)] + [func(shift + k * math.pi) for k in ks]
+    lo = max(-1.0, math.nextafter(min(values), -math.inf) - 1e-15)
+    hi = min(1.0, math.nextafter(max(values), math.inf) + 1e-15)
+    return lo, hi
 
 
 def _is_polynomial(expr: sp.Expr) -> bool:
@@ -215,12 +229,22 @@ def polynomial_data(matrices: Mapping[str, sp.Matrix], f: sp.Matrix, states: Seq
 
     ineqs: list[sp.Expr] = []
     eqs: list[sp.Expr] = []
-    for theta, (s, c) in lift.new_symbols.items():
-        if s.name in names or c.name in names:
-            eqs.append(s**2 + c**2 - 1)
-    arc = [g for g in lift.inequalities if {v.name for v in g.free_symbols} <= names]
-    ineqs += pair_bounds(arc)
     bounds: dict[sp.Symbol, tuple[float, float]] = {}
+    projected: set[str] = set()
+    for theta, (s, c) in lift.new_symbols.items():
+        if s.name in names and c.name in names:
+            eqs.append(s**2 + c**2 - 1)
+        elif s.name in names or c.name in names:
+            # only one of the pair is used: its exact range over the arc (the projection of
+            # the circle and arc constraints onto that variable) is an interval
+            v, func = (s, math.sin) if s.name in names else (c, math.cos)
+            lo, hi = _trig_range(func, domain.bounds(theta))
+            ineqs.append(sp.expand((sp.Float(hi) - v) * (v - sp.Float(lo))))
+            bounds[v] = (lo, hi)
+            projected.add(v.name)
+    arc = [g for g in lift.inequalities
+           if {v.name for v in g.free_symbols} <= names - projected]
+    ineqs += pair_bounds(arc)
     for v in ordered:
         exact = domain.exact_bounds(v)
         if exact is not None:
