@@ -171,21 +171,22 @@ class AffineExpr:
             return NotImplemented
         return other + (-self)
 
-    def __mul__(self, other):
+    def _times(self, other, op: str, left: bool):
+        """``other op self`` (``left``) or ``self op other``; one factor must be decision-free."""
+        if op == "@" and left and isinstance(other, np.ndarray) and other.ndim == 1:
+            other = other.reshape(1, -1)  # a vector on the left is a row (on the right, a column)
         known = _known(other, self.variables)
         if known is NotImplemented:
             return NotImplemented
         if isinstance(known, AffineExpr):
-            return _product(self, known, "*")
-        return _linear_product(known, self, "*", left=False)
+            return _product(known, self, op) if left else _product(self, known, op)
+        return _linear_product(known, self, op, left=left)
+
+    def __mul__(self, other):
+        return self._times(other, "*", left=False)
 
     def __rmul__(self, other):
-        known = _known(other, self.variables)
-        if known is NotImplemented:
-            return NotImplemented
-        if isinstance(known, AffineExpr):
-            return _product(known, self, "*")
-        return _linear_product(known, self, "*", left=True)
+        return self._times(other, "*", left=True)
 
     def __truediv__(self, other):
         if isinstance(other, (Number, np.number)):
@@ -193,22 +194,10 @@ class AffineExpr:
         return NotImplemented
 
     def __matmul__(self, other):
-        known = _known(other, self.variables)
-        if known is NotImplemented:
-            return NotImplemented
-        if isinstance(known, AffineExpr):
-            return _product(self, known, "@")
-        return _linear_product(known, self, "@", left=False)
+        return self._times(other, "@", left=False)
 
     def __rmatmul__(self, other):
-        if isinstance(other, np.ndarray) and other.ndim == 1:
-            other = other.reshape(1, -1)  # a vector on the left is a row (on the right, a column)
-        known = _known(other, self.variables)
-        if known is NotImplemented:
-            return NotImplemented
-        if isinstance(known, AffineExpr):
-            return _product(known, self, "@")
-        return _linear_product(known, self, "@", left=True)
+        return self._times(other, "@", left=True)
 
     @property
     def T(self) -> "AffineExpr":

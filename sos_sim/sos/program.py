@@ -322,16 +322,15 @@ class SOSProgram:
     # ------------------------------------------------------------------ assembled system
     def equality_system(self) -> sps.csr_matrix:
         """All equality rows, ``A [1; z] = 0``, padded to the current number of columns."""
-        mats = []
-        for L in self._eq_rows:
-            L = L.copy()
-            L.resize((L.shape[0], self.n_cols))
-            mats.append(L)
-        return sps.vstack(mats, format="csr") if mats else sps.csr_matrix((0, self.n_cols))
+        return self._stacked(self._eq_rows)
 
     def inequality_system(self) -> sps.csr_matrix:
+        """All inequality rows, ``A [1; z] >= 0``."""
+        return self._stacked(self._ineq_rows)
+
+    def _stacked(self, blocks: list[sps.csr_matrix]) -> sps.csr_matrix:
         mats = []
-        for L in self._ineq_rows:
+        for L in blocks:
             L = L.copy()
             L.resize((L.shape[0], self.n_cols))
             mats.append(L)
