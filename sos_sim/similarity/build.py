@@ -22,8 +22,8 @@ from ..sos import AffineExpr, SOSProgram
 from ..systems import Composite, Domain, lift_trig
 from .check import vectorise
 from .errors import GRID_NEEDS_BOX, MethodError
-from .lmi import Congruence, Constants, as_polynomial, directional_derivative, evaluate_at, killing_residual, \
-    metric_derivative, theorem1_matrix
+from .lmi import (Congruence, Constants, as_polynomial, directional_derivative, evaluate_at,
+                  killing_residual, metric_derivative, theorem1_matrix)
 from .objective import ObjectiveSpec
 from .problem import Chart, PolynomialData, chart_basis
 
@@ -204,7 +204,8 @@ def _grid_axes(symbols, domain: Domain, grid) -> dict[sp.Symbol, np.ndarray]:
         b = domain.bounds(v)
         if b is None:
             raise MethodError(GRID_NEEDS_BOX.format(name=v.name))
-        count = grid.get(v.name, 7) if isinstance(grid, dict) else int(grid)
+        count = grid.get(v.name, grid.get("__default__", 7)) if isinstance(grid, dict) \
+            else int(grid)
         if count < 2:
             raise MethodError(f"grid: {v.name!r} needs at least 2 points, got {count}")
         axes[v] = np.linspace(b[0], b[1], count)

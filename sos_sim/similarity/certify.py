@@ -19,16 +19,17 @@ import sympy as sp
 from ..poly import PolynomialMatrix
 from ..systems import Domain, System, composite
 from .build import Built, build_grid, build_symbolic, vertex_modes
-from .check import sample_domain, sampled_check, vectorise
-from .lmi import Congruence
+from .check import sampled_check
 from .errors import KILLING_MOVED, NOT_A_STATE, KillingError, MethodError, SimilarityError
 from .necessary import NecessaryResult, check_necessary
 from .objective import FLOOR, ObjectiveSpec, objective_spec
 from .problem import polynomial_data
+from .lmi import Congruence
 from .result import NOT_A_PROOF, SimilarityResult
+from .strategy import polynomial_matrix, solve_with_strategy
 
 METHODS = ("sos", "vertex", "grid", "auto")
-RELAX = 10.0
+
 
 
 def _states(names, comp, role: str) -> list[sp.Symbol]:
@@ -86,16 +87,6 @@ def _y_states(comp, Y_degree, Y_variables, notes) -> list[sp.Symbol]:
     return _states(Y_variables, comp, "Y_variables")
 
 
-def _polynomial_matrix(res, expr, names) -> PolynomialMatrix:
-    """A solved expression as a PolynomialMatrix over ``names`` (its own variables only)."""
-    P = res.polynomial(expr)
-    idx = [P.variables.index(v) for v in names]
-    rest = [j for j in range(len(P.variables)) if j not in idx]
-    if rest and P.exponents[:, rest].any():
-        raise RuntimeError("a solved W or Y depends on variables outside its chart")
-    return PolynomialMatrix(tuple(names), P.exponents[:, idx], P.coefficients)
-
-
 def _suggestions(necessary: NecessaryResult | None, status: str, spec: ObjectiveSpec,
                  W_degree: int, Y_degree: int) -> str:
     tips = []
@@ -120,7 +111,8 @@ def certify(sigma1: System, sigma2: System, domain: Domain | None = None, W_degr
             W_variables=None, maximize=None, grid=7, vertices: bool = True,
             schur: bool = True, precheck: bool = True, check_points: int = 2000,
             seed: int = 0, user_bounds=None, max_vertices: int = 64,
-            conditioning="auto", solve_options: dict | None = None) -> SimilarityResult:
+            conditioning="auto", search: str = "auto",
+            solve_options: dict | None = None) -> SimilarityResult:
     """Search a certificate of Theorem 1 that Σ2 is (Te, γ, δ)-similar to Σ1 on ``domain``.
 
     Parameters
@@ -140,6 +132,9 @@ def certify(sigma1: System, sigma2: System, domain: Domain | None = None, W_degr
     check_points : random domain points for the sampled re-check (0 skips it).
     conditioning : "auto" (on a numerical failure, re-solve in coordinates from an easier
         problem), "none", or a :class:`~sos_sim.similarity.lmi.Congruence`.
+    search : how one optimised constant is found: "direct" (one program with it free),
+        "bisection" (feasibility solves; M grows with the constant, so this is exact up to 5%),
+        "auto" (bisection for programs with large Gram blocks).  See :mod:`.strategy`.
     """
     t0 = time.perf_counter()
     if method not in METHODS:
@@ -175,9 +170,10 @@ def certify(sigma1: System, sigma2: System, domain: Domain | None = None, W_degr
         if nonconstant:
             raise MethodError("grid: Ed depends on the state; the Killing condition is then an "
                               "identity the grid cannot impose; use method='sos'")
-        def make(sp_, cong):
+        def make(sp_, cong, coarse=False):
+            g = _coarse_grid(grid) if coarse else grid
             return build_grid(comp, domain, sp_, W_states, W_degree, Y_states, Y_degree, margin,
-                              grid, schur, cong)
+                              g, schur, cong)
     else:
         mats = {"A": comp.A, "B": comp.B, "C": comp.C, "E": comp.E}
         for i in nonconstant:
@@ -198,73 +194,31 @@ def certify(sigma1: System, sigma2: System, domain: Domain | None = None, W_degr
         if method == "auto":
             method = "vertex" if not rest else "sos"
             notes.append(f"method 'auto' chose {method!r}")
-        def make(sp_, cong):
+        griddable = not nonconstant and _griddable(comp, domain, W_states, Y_states)
+
+        def make(sp_, cong, coarse=False):
+            if coarse and griddable:
+                return build_grid(comp, domain, sp_, W_states, W_degree, Y_states, Y_degree,
+                                  margin, 3, schur, cong)
             return build_symbolic(comp, pd, sp_, W_states, W_degree, Y_states, Y_degree, margin,
                                   modes, schur, cong)
     timings["setup"] = time.perf_counter() - t1
-    built, res, cong, log = _solve(make, spec, conditioning, solver, solve_options or {}, comp,
-                                   domain)
+    built, res, cong, used, log = solve_with_strategy(make, spec, conditioning, search, solver,
+                                                      solve_options or {}, comp, domain)
     timings["build"] = log.pop("build")
     timings["solve"] = log.pop("solve")
-    built.details["conditioning"] = log
-    return _finish(res, built, cong, method, spec, sigma1, domain, W_degree, Y_degree,
+    built.details["bisection" if log.get("mode") == "bisection" else "conditioning"] = log
+    return _finish(res, built, cong, method, spec, used, sigma1, domain, W_degree, Y_degree,
                    check_points, seed, solver, base, t0)
 
 
-def _relaxed(spec: ObjectiveSpec) -> ObjectiveSpec:
-    """An easier problem of the same structure: fixed γ, δ, μ × 10, fixed η / 10."""
-    fixed = {k: (v / RELAX if k == "eta" else v * RELAX) for k, v in spec.fixed.items()}
-    return ObjectiveSpec(fixed, dict(spec.weights), spec.maximize_eta)
-
-
-def _mean_metric(res, built: Built, domain: Domain, comp) -> np.ndarray:
-    W = _polynomial_matrix(res, built.W, built.W_names)
-    if not W.variables:
-        return W.coefficients.sum(axis=0)
-    points, _ = sample_domain(set(comp.x), domain, 200)
-    values = {z: vectorise(sp.Matrix([[built.meaning.get(z, sp.Symbol(z, real=True))]]),
-                           points, 200)[:, 0, 0] for z in W.variables}
-    return W.evaluate(values).mean(axis=0)
-
-
-def _solve(make, spec: ObjectiveSpec, conditioning, solver: str, opts: dict, comp, domain):
-    """Solve, with the congruence strategy of ``conditioning`` ("auto", "none" or a
-    :class:`Congruence`).  "auto": a direct solve; on a numerical failure, an easier problem
-    (constants relaxed by 10) is solved, its W₀ and ρ₀ give T = W₀^½ and s = ρ^-½, and the
-    target is solved in those coordinates (with the engine's fallback chain); without a relaxed
-    point, the direct problem is re-solved with that chain."""
-    log: dict = {"mode": conditioning if isinstance(conditioning, str) else "given",
-                 "attempts": [], "build": 0.0, "solve": 0.0}
-
-    def run(sp_, cong, fallback, label):
-        t = time.perf_counter()
-        built = make(sp_, cong)
-        log["build"] += time.perf_counter() - t
-        res = built.program.solve(solver, fallback=fallback, **opts)
-        log["solve"] += sum(res.timings.values())
-        log["attempts"].append(f"{label}: {res.status} ({res.solver}: {res.solver_status}, "
-                               f"{sum(res.timings.values()):.2f}s)")
-        return built, res
-
-    if isinstance(conditioning, Congruence):
-        built, res = run(spec, conditioning, True, "given congruence")
-        return built, res, conditioning, log
-    if conditioning == "none":
-        built, res = run(spec, None, True, "direct")
-        return built, res, None, log
-    built, res = run(spec, None, False, "direct")
-    if res.solved or res.status == "infeasible":
-        return built, res, None, log
-    rb, rr = run(_relaxed(spec), None, False, "relaxed constants (x10)")
-    if rr.z is not None:  # even an inaccurate point is a good change of coordinates
-        W0 = _mean_metric(rr, rb, domain, comp)
-        rho0 = float(rr.value(rb.scalars["rho"])) if "rho" in rb.scalars else \
-            1.0 / spec.fixed["eta"]
-        cong = Congruence.from_solution(W0, rho0)
-        tb, tr = run(spec, cong, True, "target in coordinates T = W0^(1/2), s = rho0^(-1/2)")
-        return tb, tr, cong, log
-    built, res = run(spec, None, True, "direct with the engine's fallback chain")
-    return built, res, None, log
+def _griddable(comp, domain: Domain, W_states, Y_states) -> bool:
+    """Whether every variable of M (original functions) and of W, Y has a box bound."""
+    f_w = [comp.f[comp.x.index(x)] for x in W_states]
+    used = set(W_states) | set(Y_states)
+    for e in list(comp.A) + list(comp.B) + list(comp.C) + list(comp.E) + f_w:
+        used |= e.free_symbols
+    return all(domain.bounds(v) is not None for v in used)
 
 
 def _remaining(pd, modes, excluded) -> list[str]:
@@ -278,8 +232,8 @@ def _remaining(pd, modes, excluded) -> list[str]:
     return sorted(v.name for v in used if v not in modes and v in set(pd.indeterminates))
 
 
-def _finish(res, built: Built, cong: Congruence | None, method, spec, sigma1, domain, W_degree, Y_degree, check_points,
-            seed, solver, base, t0) -> SimilarityResult:
+def _finish(res, built: Built, cong: Congruence | None, method, spec, used, sigma1, domain,
+            W_degree, Y_degree, check_points, seed, solver, base, t0) -> SimilarityResult:
     timings, notes = base["timings"], base["notes"]
     details = dict(built.details)
     details["solver_status"] = res.solver_status
@@ -302,7 +256,7 @@ def _finish(res, built: Built, cong: Congruence | None, method, spec, sigma1, do
                 + _suggestions(nec, status, spec, W_degree, Y_degree))
         return SimilarityResult(status, method, {}, None, None, {}, diagnosis=text,
                                 necessary=nec, sos=res, details=details, **base)
-    constants = dict(spec.fixed)
+    constants = dict(used.fixed)
     for k, e in built.scalars.items():
         value = float(res.value(e))
         if k == "rho":
@@ -317,10 +271,10 @@ def _finish(res, built: Built, cong: Congruence | None, method, spec, sigma1, do
                              "grows with it, so this keeps the certificate)")
             constants[k] = max(value, FLOOR)
     constants = {k: constants[k] for k in ("gamma", "delta", "mu", "eta")}
-    W = _polynomial_matrix(res, built.W, built.W_names)
+    W = polynomial_matrix(res, built.W, built.W_names)
     W = PolynomialMatrix(W.variables, W.exponents, 0.5 * (W.coefficients +
                                                           np.swapaxes(W.coefficients, 1, 2)))
-    Y = _polynomial_matrix(res, built.Y, built.Y_names) if built.Y is not None else None
+    Y = polynomial_matrix(res, built.Y, built.Y_names) if built.Y is not None else None
     if cong is not None:
         W = cong.recover_W(W)
         Y = cong.recover_Y(Y) if Y is not None else None

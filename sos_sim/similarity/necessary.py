@@ -67,8 +67,11 @@ def _fmt_eig(values) -> str:
 def zero_input(sigma1: System):
     """f1(x1, 0, 0), A1(x1) = ∂f1/∂x1 and B1 = [∂f1/∂u1, ∂f1/∂d1] at zero input/disturbance."""
     zero = {s: 0 for s in sigma1.inputs + sigma1.disturbances}
-    clean = lambda M: M.applyfunc(lambda e: drop_dirac(sp.expand(e)) if e.has(sp.DiracDelta)  # noqa: E731
-                                  else e).xreplace(zero)
+
+    def clean(M):
+        return M.applyfunc(lambda e: drop_dirac(sp.expand(e)) if e.has(sp.DiracDelta)
+                           else e).xreplace(zero)
+
     f0 = sigma1.f.xreplace(zero)
     A = clean(sigma1.jacobian_x())
     B = clean(sp.Matrix.hstack(sigma1.jacobian_u(), sigma1.jacobian_d()))
@@ -187,7 +190,7 @@ def _equilibrium_test(f0, A, B, states, domain, t0):
         return records, None
     lam, sub, An, Bn, scale = worst
     where = ", ".join(f"{k} = {v:.6g}" for k, v in ((s.name, val) for s, val in sub.items()))
-    msg = (f"at the equilibrium {where} of Σ1 with zero input (f1 = 0 there, so Ẇ11 = 0 for "
+    msg = (f"At the equilibrium {where} of Σ1 with zero input (f1 = 0 there, so Ẇ11 = 0 for "
            f"every W11) the Jacobian A1 has the eigenvalue {_fmt_eig([lam])}. ")
     if lam.real > TOL * scale:
         msg += ("For its left eigenvector v, v*X11v = −2 Re λ v*W11v < 0: Σ1 is not "

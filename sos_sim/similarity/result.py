@@ -65,9 +65,10 @@ class SimilarityResult:
                                                    for k, v in self.constants.items()))
         d = self.details
         if "lmi_size" in d:
+            schur = "used" if d["schur"] else "not used"
             lines.append(f"LMI {d['lmi_size']}x{d['lmi_size']} (full Theorem 1 size "
-                         f"{d['full_size']}; Schur complement {'used' if d['schur'] else 'not used'})"
-                         f", {d.get('n_lmis', 1)} LMI(s), margin {self.margin:g}")
+                         f"{d['full_size']}; Schur complement {schur}), {d.get('n_lmis', 1)} "
+                         f"LMI(s), margin {self.margin:g}")
         if d.get("vertices"):
             lines.append("vertices (exact, M multi-affine): " + ", ".join(
                 f"{k} in {v}" for k, v in d["vertices"].items()))

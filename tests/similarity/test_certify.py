@@ -206,3 +206,32 @@ def test_pendulum_like_pair_sampled_check_uses_original_functions(systems):
     r = certify(s1, s2, dom, check_points=500)
     assert r.status == "certified" and r.check.n_points == 500 and r.check.passed
     assert sp.Symbol("th", real=True) in r.composite.x
+
+
+def test_given_congruence_is_undone_in_the_result(systems, independent):
+    """Solving in coordinates W = T W̃ Tᵀ, Y = Ŷ Tᵀ / s returns W, Y in the original ones."""
+    from sos_sim.similarity.lmi import Congruence
+
+    s1, s2 = systems.cubic(), systems.driven()
+    T = np.array([[2.0, 0.3], [0.0, 0.5]])
+    r = certify(s1, s2, BOX, conditioning=Congruence(T, s=0.5), fixed={"eta": 0.25})
+    assert r.status == "certified"
+    assert r.details["conditioning"]["mode"] == "given"
+    _recheck(independent, s1, s2, BOX, r)
+    plain = certify(s1, s2, BOX, conditioning="none", fixed={"eta": 0.25})
+    assert plain.status == "certified"
+
+
+def test_grid_with_trig_and_polynomial_Y(systems):
+    s1 = systems.linear("1")
+    s2 = System(["th"], ["u2"], ["-sin(th) + u2"], ["th"], driving=[[1]])
+    dom = Domain(box={"th": ("-pi/3", "pi/3")})
+    r = certify(s1, s2, dom, method="grid", grid={"th": 9}, Y_degree=1, Y_variables=["th"],
+                fixed={"eta": 0.5})
+    assert r.status == "grid_feasible" and r.Y.variables == ("sin_th", "cos_th")
+    assert r.details["n_lmis"] == 9 and r.check is not None
+
+
+def test_grid_needs_a_box(systems):
+    with pytest.raises(MethodError, match="no box bound"):
+        certify(systems.cubic(), systems.driven(), Domain(), method="grid")
