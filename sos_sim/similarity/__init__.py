@@ -9,7 +9,7 @@ the sampled re-check.
 from .certify import METHODS, certify
 from .check import SampleCheck, sampled_check, theorem1_at
 from .errors import KillingError, MethodError, ObjectiveError, SimilarityError
-from .lmi import Constants, LMIInfo, evaluate_at, killing_residual, metric_derivative, \
+from .lmi import Congruence, Constants, LMIInfo, evaluate_at, killing_residual, metric_derivative, \
     theorem1_matrix
 from .necessary import NecessaryResult, check_necessary
 from .objective import DEFAULTS, ObjectiveSpec, objective_spec
@@ -17,7 +17,7 @@ from .problem import Chart, PolynomialData, polynomial_data
 from .result import STATUSES, SimilarityResult
 
 __all__ = [
-    "DEFAULTS", "METHODS", "STATUSES", "Chart", "Constants", "KillingError", "LMIInfo",
+    "DEFAULTS", "METHODS", "STATUSES", "Chart", "Congruence", "Constants", "KillingError", "LMIInfo",
     "MethodError", "NecessaryResult", "ObjectiveError", "ObjectiveSpec", "PolynomialData",
     "SampleCheck", "SimilarityError", "SimilarityResult", "certify", "check_necessary",
     "evaluate_at", "killing_residual", "metric_derivative", "objective_spec", "polynomial_data",

@@ -235,3 +235,18 @@ def test_grid_with_trig_and_polynomial_Y(systems):
 def test_grid_needs_a_box(systems):
     with pytest.raises(MethodError, match="no box bound"):
         certify(systems.cubic(), systems.driven(), Domain(), method="grid")
+
+
+def test_bisection_agrees_with_the_direct_optimum(systems, independent):
+    s1, s2 = systems.cubic(), systems.driven()
+    fixed = {"delta": 0.1, "mu": 0.1, "eta": 0.1}
+    direct = certify(s1, s2, BOX, minimize="gamma", fixed=fixed, search="direct")
+    bis = certify(s1, s2, BOX, minimize="gamma", fixed=fixed, search="bisection")
+    assert direct.status == bis.status == "certified"
+    lo, hi = bis.details["bisection"]["bracket"]
+    assert bis.constants["gamma"] == hi and hi / lo <= 1.05
+    assert direct.constants["gamma"] <= hi * (1 + 1e-6) and lo <= direct.constants["gamma"] * 1.05
+    assert bis.details["schur"] is True  # γ fixed in each feasibility solve: Schur form
+    _recheck(independent, s1, s2, BOX, bis)
+    with pytest.raises(ValueError, match="one optimised constant"):
+        certify(s1, s2, BOX, minimize="gamma+delta", fixed={"mu": 0.1}, search="bisection")
