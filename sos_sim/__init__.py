@@ -16,6 +16,8 @@ _LAZY = {
     "certify": "sos_sim.similarity",
     "check_necessary": "sos_sim.similarity",
     "SimilarityResult": "sos_sim.similarity",
+    "NecessaryResult": "sos_sim.similarity",
+    "trade_off": "sos_sim.similarity",
     "SOSProgram": "sos_sim.sos",
     "SemialgebraicSet": "sos_sim.sos",
     "verify_certificate": "sos_sim.verify",

@@ -42,6 +42,7 @@ class Built:
     Y_names: list[str]
     meaning: dict[str, sp.Expr]
     details: dict = field(default_factory=dict)
+    constant_lmis: list = field(default_factory=list)  # (label, M) free of indeterminates
 
 
 def decision_constants(prog: SOSProgram, spec: ObjectiveSpec,
@@ -164,7 +165,7 @@ def build_symbolic(comp: Composite, pd: PolynomialData, spec: ObjectiveSpec, W_s
     n_killing = _killing(prog, comp, pd, W, symbols, cong)
     keys = list(vertices)
     assignments = list(itertools.product(*(vertices[v][1] for v in keys))) or [()]
-    info, kinds, grams = None, [], []
+    info, kinds, grams, constant = None, [], [], []
     for values in assignments:
         sub = dict(zip(keys, (sp.Float(x) for x in values)))
         mats = {k: (m.xreplace(sub) if sub else m) for k, m in pd.matrices.items()}
@@ -176,17 +177,18 @@ def build_symbolic(comp: Composite, pd: PolynomialData, spec: ObjectiveSpec, W_s
             A, B, C, E = cong.apply(A, B, C, E)
         M, info = theorem1_matrix(A, B, C, comp.D, E, W, Wdot, Y, constants, comp.Q_basis(),
                                   symbols, schur=schur)
-        M = M - margin * np.eye(info.size)
+        Mm = M - margin * np.eye(info.size)
         label = "M" + ("" if not sub else "[" + ", ".join(
             f"{v.name}={x:g}" for v, x in zip(keys, values)) + "]")
-        used = _used(M)
+        used = _used(Mm)
         if used:
-            con = prog.add_sos_matrix(M, on=pd.set_on(used), name=label)
+            con = prog.add_sos_matrix(Mm, on=pd.set_on(used), name=label)
             kinds.append("sos")
             grams.append(con.gram.k)
         else:
-            prog.add_psd(M, name=label)
+            prog.add_psd(Mm, name=label)
             kinds.append("psd")
+            constant.append((label, M))
     meaning = {v.name: pd.lift.substitution_back.get(v, v) for v in chart_syms}
     details = {"lmi_size": info.size, "full_size": info.full_size, "schur": info.schur,
                "n_lmis": len(assignments), "lmi_kinds": sorted(set(kinds)), "gram_sizes": grams,
@@ -195,7 +197,7 @@ def build_symbolic(comp: Composite, pd: PolynomialData, spec: ObjectiveSpec, W_s
                             ((v, vertices[v]) for v in keys)},
                "abstractions": pd.abstraction.describe(), "set": pd.describe()}
     return Built(prog, W, Y, scalars, [s.name for s in pd.chart_symbols(W_states)],
-                 [s.name for s in pd.chart_symbols(Y_states)], meaning, details)
+                 [s.name for s in pd.chart_symbols(Y_states)], meaning, details, constant)
 
 
 def _grid_axes(symbols, domain: Domain, grid) -> dict[sp.Symbol, np.ndarray]:

@@ -26,7 +26,7 @@ from .objective import FLOOR, ObjectiveSpec, objective_spec
 from .problem import polynomial_data
 from .lmi import Congruence
 from .result import NOT_A_PROOF, SimilarityResult
-from .strategy import polynomial_matrix, solve_with_strategy
+from .strategy import coarse_grid, polynomial_matrix, solve_with_strategy
 
 METHODS = ("sos", "vertex", "grid", "auto")
 
@@ -88,15 +88,14 @@ def _y_states(comp, Y_degree, Y_variables, notes) -> list[sp.Symbol]:
 
 
 def _suggestions(necessary: NecessaryResult | None, status: str, spec: ObjectiveSpec,
-                 W_degree: int, Y_degree: int) -> str:
+                 W_degree: int, Y_degree: int, solver: str = "clarabel") -> str:
     tips = []
     if necessary is not None and necessary.fails:
         tips.append("give Σ1 a stabilising feedback (u1 = K x1 + v, which keeps the input "
                     "count) so that it contracts, or shrink the domain to a region where it does")
     else:
         if status == "solver_failed":
-            tips.append("numerical trouble: try solver='scs', a larger margin, or rescale the "
-                        "states")
+            tips.append("numerical trouble: " + _retry_hint(solver) + ", or rescale the states")
         tips.append(f"raise Y_degree (now {Y_degree}) or W_degree (now {W_degree})")
         if not spec.weights and not spec.maximize_eta:
             tips.append("relax the constants: larger gamma, delta, mu or smaller eta (or "
@@ -170,8 +169,9 @@ def certify(sigma1: System, sigma2: System, domain: Domain | None = None, W_degr
         if nonconstant:
             raise MethodError("grid: Ed depends on the state; the Killing condition is then an "
                               "identity the grid cannot impose; use method='sos'")
+
         def make(sp_, cong, coarse=False):
-            g = _coarse_grid(grid) if coarse else grid
+            g = coarse_grid(grid) if coarse else grid
             return build_grid(comp, domain, sp_, W_states, W_degree, Y_states, Y_degree, margin,
                               g, schur, cong)
     else:
@@ -208,12 +208,17 @@ def certify(sigma1: System, sigma2: System, domain: Domain | None = None, W_degr
     timings["build"] = log.pop("build")
     timings["solve"] = log.pop("solve")
     built.details["bisection" if log.get("mode") == "bisection" else "conditioning"] = log
+    if "note" in log:
+        notes.append(log["note"])
     return _finish(res, built, cong, method, spec, used, sigma1, domain, W_degree, Y_degree,
                    check_points, seed, solver, base, t0)
 
 
 def _griddable(comp, domain: Domain, W_states, Y_states) -> bool:
-    """Whether every variable of M (original functions) and of W, Y has a box bound."""
+    """Whether a coarse grid can stand in for the program: every variable of M (original
+    functions) and of W, Y has a box bound, and the domain has no other constraints."""
+    if domain.constraints:
+        return False
     f_w = [comp.f[comp.x.index(x)] for x in W_states]
     used = set(W_states) | set(Y_states)
     for e in list(comp.A) + list(comp.B) + list(comp.C) + list(comp.E) + f_w:
@@ -253,7 +258,7 @@ def _finish(res, built: Built, cong: Congruence | None, method, spec, used, sigm
                 f"{details.get('lmi_size')}, {spec.describe()}) ended {res.status} "
                 f"({res.solver}: {res.solver_status}). Theorem 2 (necessary condition): "
                 f"{nec.verdict}: {nec.diagnosis} "
-                + _suggestions(nec, status, spec, W_degree, Y_degree))
+                + _suggestions(nec, status, spec, W_degree, Y_degree, solver))
         return SimilarityResult(status, method, {}, None, None, {}, diagnosis=text,
                                 necessary=nec, sos=res, details=details, **base)
     constants = dict(used.fixed)
@@ -300,17 +305,47 @@ def _finish(res, built: Built, cong: Congruence | None, method, spec, used, sigm
                                     + check.describe() + ".")
         return SimilarityResult("grid_feasible", method, constants, W, Y, variables,
                                 diagnosis=text, check=check, sos=res, details=details, **base)
+    lmi_eigs = [float(np.linalg.eigvalsh(np.atleast_2d(res.value(M)))[0])
+                for _, M in built.constant_lmis]
+    if lmi_eigs:
+        details["constant_lmi_min_eigenvalue"] = min(lmi_eigs)
+    if lmi_eigs and min(lmi_eigs) <= 0:
+        text = ("The solver reported optimal, but a constant LMI (vertex) evaluated at the "
+                f"solution has the eigenvalue {min(lmi_eigs):.3g} <= 0: the solution is not "
+                "trusted; " + _retry_hint(solver) + ".")
+        return SimilarityResult("solver_failed", method, constants, W, Y, variables,
+                                diagnosis=text, check=check, sos=res, details=details, **base)
     if check is not None and not check.passed:
         text = ("The solver reported optimal, but the sampled re-check with the original "
                 f"functions failed: {check.describe()}. The solution is not trusted; "
-                "try a larger margin or solver='scs'.")
+                + _retry_hint(solver) + ".")
         return SimilarityResult("solver_failed", method, constants, W, Y, variables,
                                 diagnosis=text, check=check, sos=res, details=details, **base)
     return SimilarityResult("certified", method, constants, W, Y, variables, diagnosis="",
                             check=check, sos=res, details=details, **base)
 
 
+def _retry_hint(solver: str) -> str:
+    other = "clarabel" if solver.lower() == "scs" else "scs"
+    return (f"try a larger margin (first-order solvers such as SCS need about 1e-4 or more) or "
+            f"solver={other!r}")
+
+
 def _text(expr) -> str:
     from ..systems.parse import expr_to_str
 
     return expr_to_str(expr) if isinstance(expr, sp.Basic) else str(expr)
+
+
+def trade_off(sigma1: System, sigma2: System, domain: Domain | None, etas,
+              minimize="gamma+delta+mu", fixed=None, **kwargs) -> list[SimilarityResult]:
+    """The trade-off curve: for each fixed η, ``certify`` minimising ``minimize`` (by default
+    γ + δ + μ).  η is never left free (theory.md, pitfalls); this is the explicit trade-off."""
+    if fixed and "eta" in fixed:
+        raise SimilarityError("trade_off fixes eta itself; leave it out of fixed")
+    out = []
+    for eta in etas:
+        chosen = dict(fixed or {})
+        chosen["eta"] = float(eta)
+        out.append(certify(sigma1, sigma2, domain, minimize=minimize, fixed=chosen, **kwargs))
+    return out

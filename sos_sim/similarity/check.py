@@ -42,8 +42,13 @@ class SampleCheck:
                 f"{self.min_eigenvalue:.3g}, after diagonal normalisation "
                 f"{self.min_eigenvalue_normalised:.3g}, scale max|M_ij| = {self.scale:.3g}, "
                 f"Killing residual {self.killing_residual:.2g}: "
-                + ("passed" if self.passed else "FAILED at " + ", ".join(
-                    f"{k} = {v:.6g}" for k, v in self.worst_point.items())))
+                + ("passed" if self.passed else "FAILED at " + _point_text(self.worst_point)))
+
+
+def _point_text(point: Mapping[str, float], limit: int = 12) -> str:
+    items = list(point.items())
+    text = ", ".join(f"{k} = {v:.6g}" for k, v in items[:limit])
+    return text + (f", ... ({len(items) - limit} more)" if len(items) > limit else "")
 
 
 def sample_domain(symbols: Iterable[sp.Symbol], domain: Domain, n: int,
@@ -201,7 +206,13 @@ def sampled_check(comp: Composite, domain: Domain, W: PolynomialMatrix,
                   tolerance: float = 1e-7) -> SampleCheck:
     """Evaluate M at ``n`` random domain points; passed when the smallest eigenvalue of the
     diagonally normalised D^{-1/2} M D^{-1/2} (unit diagonal) is >= -tolerance."""
-    symbols = set(comp.x) | set(comp.w)
+    symbols = set()
+    for e in list(comp.A) + list(comp.B) + list(comp.C) + list(comp.E) + list(comp.f):
+        symbols |= e.free_symbols
+    symbols |= {s for s in comp.x if s.name in W.variables or
+                (Y is not None and s.name in Y.variables)}
+    for m in meaning.values():
+        symbols |= getattr(m, "free_symbols", set())
     points, notes = sample_domain(symbols, domain, n, seed)
     N = len(next(iter(points.values())))
     k = comp.n + comp.p + comp.qd + comp.nw

@@ -240,3 +240,18 @@ def evaluate_at(e: AffineExpr, values: Mapping[str, float]) -> AffineExpr:
         weights = sps.kron(sps.csr_matrix(mon.reshape(1, -1)), sps.identity(S, format="csr"))
         L = (weights @ e.L).tocsr()
     return AffineExpr(e.variables, np.zeros((1, nv), dtype=np.int64), e.shape, L, e.program_id)
+
+
+def theorem1_for(comp, W: AffineExpr, Y: AffineExpr | None, constants: Constants,
+                 variables: Sequence[sp.Symbol] | None = None, schur: bool = True):
+    """M of Theorem 1 for a :class:`~sos_sim.systems.Composite` whose matrices are already
+    polynomial (lift and abstract first otherwise), W and Y in the states themselves.
+
+    Ẇ = Σ_k ∂W/∂x_k f_k is taken along ``comp.f``.  Returns ``(matrix, LMIInfo)``.
+    """
+    variables = list(variables) if variables is not None else list(comp.x) + list(comp.w)
+    f = {x: comp.f[k] for k, x in enumerate(comp.x) if x.name in W.variables}
+    Wdot = metric_derivative(W, f, {})
+    return theorem1_matrix(comp.A, comp.B if comp.nw else None, comp.C, comp.D,
+                           comp.E if comp.qd else None, W, Wdot, Y, constants, comp.Q_basis(),
+                           variables, schur=schur)

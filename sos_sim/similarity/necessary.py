@@ -269,11 +269,11 @@ def _sos_search(sigma1, f0, A, states, domain, W_degree, W_variables, margin, so
         f"W11 of degree {W_degree} in {[s.name for s in pd.chart_symbols(w_states)]}"
     if res.solved:
         W11 = res.polynomial(W)
-        msg = (f"a {what} with W11 ⪰ I and A1W11 + W11A1ᵀ − Ẇ11 ⪯ −{margin:g}·I on the domain was "
+        msg = (f"A {what} with W11 ⪰ I and A1W11 + W11A1ᵀ − Ẇ11 ⪯ −{margin:g}·I on the domain was "
                "found by SOS: Σ1 with zero input is contracting (necessary, not sufficient).")
         return NecessaryResult("holds", msg, "sos", equilibria=records, W11=W11, timings=timings,
                                notes=pd.notes)
-    msg = (f"no {what} was found (solver status {res.status}, {res.solver_status}): the SOS "
+    msg = (f"No {what} was found (solver status {res.status}, {res.solver_status}): the SOS "
            "search for a contraction metric of Σ1 failed. This is not a proof that none exists; "
            "try a higher W_degree, a smaller domain, or a stabilising feedback for Σ1.")
     return NecessaryResult("unknown", msg, "sos", equilibria=records, timings=timings,

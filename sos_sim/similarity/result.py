@@ -82,6 +82,14 @@ class SimilarityResult:
 
     __str__ = summary
 
+    def save(self, path) -> None:
+        """Write the certificate (JSON v1, atomically); only a certified result has one."""
+        from ..certificate import write_certificate
+
+        if not self.certified:
+            raise ValueError(f"only a certified result can be saved (status {self.status!r})")
+        write_certificate(self.certificate(), path)
+
     def certificate(self) -> dict[str, Any]:
         """The certificate-format v1 dictionary (../shared/docs/certificate-format.md)."""
         if self.status not in ("certified", "grid_feasible"):

@@ -1,10 +1,11 @@
 """How a program is solved: congruence conditioning and bisection over one constant.
 
-    conditioning "auto"   direct solve; on a numerical failure (or first, for Gram blocks of
-                          size >= PRELIMINARY_GRAM) an easier problem (constants relaxed x10,
-                          x100; a grid of <= 3 points per axis where every variable is boxed)
-                          gives W₀, ρ₀, and the target is solved in coordinates
-                          W = T W̃ Tᵀ, T = W₀^½, ud scaled by s = ρ₀^-½ (a congruence of M)
+    conditioning "auto"   direct solve; on a numerical failure (or first, for a large program:
+                          Gram blocks >= PRELIMINARY_GRAM, or many LMI rows) an easier problem
+                          (constants relaxed x10, then x100; a grid of <= 3 points per axis where
+                          every variable is boxed) gives W₀, ρ₀, and the target is solved in
+                          coordinates W = T W̃ Tᵀ, T = W₀^½, ud scaled by s = ρ₀^-½
+                          (a congruence of M, so nothing changes mathematically)
     search "bisection"    minimise one constant c (γ, δ, μ, or ρ = 1/η to maximise η) by
                           feasibility solves: M grows with c, so {c feasible} is an interval
                           [c*, ∞) and bisection on log c is exact up to its tolerance; each
@@ -28,6 +29,8 @@ from .objective import ObjectiveSpec
 
 RELAX_FACTORS = (10.0, 100.0)
 PRELIMINARY_GRAM = 30
+PRELIMINARY_ROWS = 600
+SEARCH_FLOOR = 1e-9
 
 
 def polynomial_matrix(res, expr, names) -> PolynomialMatrix:
@@ -40,7 +43,7 @@ def polynomial_matrix(res, expr, names) -> PolynomialMatrix:
     return PolynomialMatrix(tuple(names), P.exponents[:, idx], P.coefficients)
 
 
-def _coarse_grid(grid):
+def coarse_grid(grid):
     """At most 3 points per axis (end points and middle) for the preliminary solve."""
     if isinstance(grid, dict):
         return {k: min(int(v), 3) for k, v in grid.items()} | {"__default__": 3}
@@ -68,7 +71,10 @@ def _mean_metric(res, built: Built, domain: Domain, comp,
 
 
 def _is_big(built: Built) -> bool:
-    return max(built.details.get("gram_sizes") or [0]) >= PRELIMINARY_GRAM
+    """Large Gram blocks, or many LMIs (a fine grid): try the preliminary solve first."""
+    d = built.details
+    return (max(d.get("gram_sizes") or [0]) >= PRELIMINARY_GRAM
+            or d.get("n_lmis", 1) * d.get("lmi_size", 0) >= PRELIMINARY_ROWS)
 
 
 def _solve(make, spec: ObjectiveSpec, conditioning, solver: str, opts: dict, comp, domain,
@@ -102,8 +108,8 @@ def _solve(make, spec: ObjectiveSpec, conditioning, solver: str, opts: dict, com
     big = _is_big(target)
     direct = None
     if big:
-        log["attempts"].append(f"Gram blocks of size >= {PRELIMINARY_GRAM}: an easier "
-                               "preliminary solve first")
+        log["attempts"].append(f"large program (Gram blocks >= {PRELIMINARY_GRAM} or LMI rows "
+                               f">= {PRELIMINARY_ROWS}): an easier preliminary solve first")
     else:
         direct = run(spec, None, False, "direct", built=target)
         if direct[1].solved or direct[1].status == "infeasible":
@@ -191,16 +197,13 @@ def bisect(make, spec: ObjectiveSpec, conditioning, solver: str, opts: dict, com
         built, res, cong, sp_ = last
         return built, res, cong, sp_, log
     if lo is None:
-        c = hi
-        while len(steps) < max_solves and c > 1e-9:
-            c = c / 10.0
-            if feasible(c):
-                hi = c
-            else:
-                lo = c
-                break
-        if lo is None:
-            lo = 0.0
+        c = hi * SEARCH_FLOOR
+        if feasible(c):
+            hi, lo = c, 0.0
+            log["note"] = (f"feasible down to the search floor {c:g}: the optimum is at most "
+                           "that (M grows with the constant, so the floor value is certified)")
+        else:
+            lo = c
     while lo > 0 and hi / lo > 1 + rtol and len(steps) < max_solves:
         mid = math.sqrt(lo * hi)
         if feasible(mid):

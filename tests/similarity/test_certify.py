@@ -58,6 +58,7 @@ def test_vertex_method(systems, independent):
     assert r.status == "certified" and r.method == "vertex" and r.is_proof
     assert r.details["vertices"] == {"x1": ["even", [0.0, 1.0]]}
     assert r.details["lmi_kinds"] == ["psd"] and r.details["n_lmis"] == 2
+    assert r.details["constant_lmi_min_eigenvalue"] >= 1e-6 * (1 - 1e-3)  # the margin holds
     _recheck(independent, s1, s2, BOX, r)
     auto = certify(s1, s2, BOX, method="auto")
     assert auto.method == "vertex" and any("auto" in n for n in auto.notes)
@@ -250,3 +251,41 @@ def test_bisection_agrees_with_the_direct_optimum(systems, independent):
     _recheck(independent, s1, s2, BOX, bis)
     with pytest.raises(ValueError, match="one optimised constant"):
         certify(s1, s2, BOX, minimize="gamma+delta", fixed={"mu": 0.1}, search="bisection")
+
+
+def test_trade_off_curve(systems):
+    from sos_sim.similarity import trade_off
+
+    rs = trade_off(systems.cubic(), systems.driven(), BOX, etas=[0.01, 0.1],
+                   fixed={"mu": 0.1}, minimize="gamma+delta", check_points=0)
+    assert [r.status for r in rs] == ["certified", "certified"]
+    cost = [r.constants["gamma"] + r.constants["delta"] for r in rs]
+    assert cost[0] <= cost[1] * (1 + 1e-4)  # a cheaper driving input (smaller η) costs less
+    assert [r.constants["eta"] for r in rs] == [0.01, 0.1]
+
+
+@pytest.mark.parametrize("method", ["sos", "grid"])
+def test_preliminary_solve_path(systems, independent, monkeypatch, method):
+    """Force the path taken for large Gram blocks: relaxed coarse solve, then the target in
+    the coordinates it gives."""
+    from sos_sim.similarity import strategy
+
+    monkeypatch.setattr(strategy, "PRELIMINARY_GRAM", 0)
+    s1, s2 = systems.cubic(), systems.driven()
+    r = certify(s1, s2, BOX, method=method, vertices=False, grid=5, fixed={"eta": 0.2})
+    attempts = r.details["conditioning"]["attempts"]
+    assert any("relaxed constants" in a for a in attempts), attempts
+    assert any("target in coordinates" in a for a in attempts), attempts
+    assert r.status == ("certified" if method == "sos" else "grid_feasible")
+    if method == "sos":
+        _recheck(independent, s1, s2, BOX, r)
+
+
+def test_bisection_for_eta(systems):
+    s1, s2 = systems.cubic(), systems.driven()
+    fixed = {"gamma": 0.5, "delta": 0.1, "mu": 0.1}
+    direct = certify(s1, s2, BOX, maximize="eta", fixed=fixed, search="direct", check_points=0)
+    bis = certify(s1, s2, BOX, maximize="eta", fixed=fixed, search="bisection", check_points=0)
+    assert bis.status == "certified" and bis.details["bisection"]["parameter"] == "rho = 1/eta"
+    assert bis.constants["eta"] <= direct.constants["eta"] * (1 + 1e-3)
+    assert bis.constants["eta"] >= direct.constants["eta"] / 1.06

@@ -231,3 +231,33 @@ def test_auto_conditioning_retries_in_new_coordinates():
     assert calls[1][0]["gamma"] == pytest.approx(1.0) and calls[1][2] is True  # relaxed, coarse
     assert np.allclose(cong.T, np.diag([2.0, 3.0])) and cong.s == pytest.approx(0.1)
     assert len(log["attempts"]) == 3
+
+
+def test_theorem1_for_a_polynomial_composite():
+    """W(x1) quadratic: theorem1_for adds Ẇ along comp.f; compare with a finite difference."""
+    from sos_sim.similarity import theorem1_for
+
+    s1 = System(["x1"], ["u1"], ["-x1 - x1**3 + u1"], ["x1"])
+    s2 = System(["x2"], ["u2"], ["-x2 + u2"], ["x2"], driving=[[1]])
+    comp = composite(s1, s2)
+    prog = SOSProgram(list(comp.x) + list(comp.w))
+    W = prog.new_polynomial_matrix("W", (2, 2), degree=2, symmetric=True, variables=["x1"])
+    Y = prog.new_polynomial_matrix("Y", (1, 2), degree=0)
+    M, info = theorem1_for(comp, W, Y, Constants(1.0, 1.0, 1.0, 1.0), schur=False)
+    assert info.size == 6
+    z = _random_point(prog, np.random.default_rng(6))
+    Wp, Yv = W.value(z), Y.value(z).coefficients[0]
+    pt = {"x1": 0.3, "x2": -0.2, "u1": 0.5, "u2": 0.1}
+    h = 1e-6
+    f1 = -0.3 - 0.027 + 0.5
+    def W_at(x1):
+        return Wp.evaluate({**pt, "x1": x1})[0]
+
+    Wdot = (W_at(0.3 + h * f1) - W_at(0.3 - h * f1)) / (2 * h)
+    Wv = W_at(0.3)
+    A = np.diag([-1 - 3 * 0.09, -1.0])
+    E = np.array([[0.0], [1.0]])
+    X = Wdot - Wv @ A.T - A @ Wv - E @ Yv - Yv.T @ E.T
+    P = M.value(z)
+    got = P.evaluate({k: pt[k] for k in P.variables})[0]
+    assert np.allclose(got[:2, :2], X, atol=1e-6)
