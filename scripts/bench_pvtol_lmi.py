@@ -65,13 +65,14 @@ def pvtol_program(u21_vertices=(-3.0, 3.0), gamma=GAMMA, delta=DELTA, mu=MU, sch
     return prog, {"W": W, "Y": Y, "rho": rho}, cons
 
 
-def pvtol_row(solver: str, scaling: str = "auto", fallback: bool = False) -> dict:
+def pvtol_row(solver: str, scaling: str = "auto", fallback: bool = False, schur: bool = False,
+              solver_options: dict | None = None) -> dict:
     t0 = time.perf_counter()
-    prog, vars_, cons = pvtol_program()
+    prog, vars_, cons = pvtol_program(schur=schur)
     build = time.perf_counter() - t0
-    res = prog.solve(solver, scaling=scaling, fallback=fallback)
+    res = prog.solve(solver, scaling=scaling, fallback=fallback, solver_options=solver_options)
     row = {
-        "case": "PVTOL 19x19 LMI, two u21 vertices",
+        "case": f"PVTOL {'14x14 (Schur complement of Q)' if schur else '19x19'} LMI, two u21 vertices",
         "solver": res.solver,
         "scaling": scaling,
         "status": res.status,
@@ -92,9 +93,17 @@ def pvtol_row(solver: str, scaling: str = "auto", fallback: bool = False) -> dic
 
 
 if __name__ == "__main__":
+    import argparse
     import json
-    import sys
 
-    print(json.dumps(pvtol_row(sys.argv[1] if len(sys.argv) > 1 else "clarabel",
-                               sys.argv[2] if len(sys.argv) > 2 else "auto",
-                               fallback=len(sys.argv) > 3)))
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("solver", nargs="?", default="clarabel")
+    ap.add_argument("scaling", nargs="?", default="auto", choices=["auto", "none"])
+    ap.add_argument("--fallback", action="store_true")
+    ap.add_argument("--schur", action="store_true", help="eliminate the constant Q block")
+    ap.add_argument("--solver-options", default="{}",
+                    help='JSON, e.g. \'{"equilibrate_max_iter": 50, "equilibrate_min_scaling": 1e-6, '
+                         '"equilibrate_max_scaling": 1e6}\'')
+    a = ap.parse_args()
+    print(json.dumps(pvtol_row(a.solver, a.scaling, fallback=a.fallback, schur=a.schur,
+                               solver_options=json.loads(a.solver_options))))
