@@ -10,6 +10,11 @@ The constant −1 entries of φ (the paper's column of ones) do not change any J
 as constant terms.  The domain bounds x¹ to [−√3, √3], so that φ(x¹) ∈ [−3, 3] (the paper's bound);
 the Jacobian entry −2|x¹| becomes an interval parameter in [−2√3, 0].
 
+The spec asks for feasibility at γ = μ = 1, δ = 0.02, η = 0.1 with margin 1e-3 (W and Y constant,
+two vertex LMIs).  The paper's γ = 0.001, δ = μ = 0.01 are infeasible for this pair (SCS reports
+infeasible at n = 100, margins 1e-3 and 1e-5); δ = 0.02 sits just above the smallest δ a direct
+minimisation found at γ = μ = 1 (BENCHMARKS.md).
+
     python scripts/build_rc_ladder.py --n 100 --order 4 -o examples/rc_ladder.toml
 """
 
@@ -107,8 +112,8 @@ method = "vertex"
 embedding = {embedding}
 W_degree = 0
 Y_degree = 0
-minimize = "gamma"
-fixed = {{ delta = 1.0, mu = 1.0, eta = 0.1 }}
+fixed = {{ gamma = 1.0, delta = 0.02, mu = 1.0, eta = 0.1 }}
+margin = 1e-3
 """
 
 

@@ -206,7 +206,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("spec")
     p.add_argument("-o", "--output", required=True, help="certificate to write (atomically)")
     p.add_argument("--method", choices=["sos", "grid", "vertex", "auto"])
-    p.add_argument("--solver", help="clarabel (default), scs, or any cvxpy solver name")
+    p.add_argument("--solver", help="auto (default: Clarabel, or SCS for programs of large "
+                   "constant LMIs), clarabel, scs, or any cvxpy solver name")
     p.add_argument("--W-degree", dest="W_degree", type=int)
     p.add_argument("--Y-degree", dest="Y_degree", type=int)
     p.add_argument("--margin", type=float)

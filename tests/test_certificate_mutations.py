@@ -2,10 +2,11 @@
 
 Each mutation breaks the LMI of Theorem 1: Y scaled by 10, W negated, η raised by 10³ (a
 stronger claim: η *shrunk* only weakens it), Σ1 destabilised in its first state, and the first
-box bound of the domain widened threefold.
+box bound of the domain widened threefold.  Each original is verified once with the default
+sampling; a mutated copy with 2,560 points (a broken LMI fails far from the boundary).
 """
 
-import copy
+import functools
 import json
 import pathlib
 
@@ -43,15 +44,19 @@ def domain_widened(c):
     box[name] = [mid - 3 * half, mid + 3 * half]
 
 
+@functools.cache
+def _original_passes(path: pathlib.Path) -> bool:
+    return verify_certificate(path).passed
+
+
 MUTATIONS = [y_times_10, w_negated, eta_raised, sigma1_destabilised, domain_widened]
 
 
 @pytest.mark.parametrize("mutate", MUTATIONS, ids=[m.__name__ for m in MUTATIONS])
 @pytest.mark.parametrize("path", CERTS, ids=[p.stem for p in CERTS])
 def test_mutated_certificate_is_rejected(path, mutate):
-    cert = json.loads(path.read_text())
-    assert verify_certificate(cert).passed
-    bad = copy.deepcopy(cert)
+    assert _original_passes(path)
+    bad = json.loads(path.read_text())
     mutate(bad)
-    report = verify_certificate(bad)
+    report = verify_certificate(bad, samples=2048, random_samples=512)
     assert not report.passed, f"{mutate.__name__} was not caught: {report.summary()}"

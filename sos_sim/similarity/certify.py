@@ -17,7 +17,7 @@ import numpy as np
 import sympy as sp
 
 from ..poly import PolynomialMatrix
-from ..systems import Domain, System, composite
+from ..systems import Domain, System, composite, jacobian
 from .build import Built, build_grid, build_symbolic, vertex_modes
 from .check import sampled_check
 from .errors import KILLING_MOVED, NOT_A_STATE, KillingError, MethodError, SimilarityError
@@ -106,7 +106,7 @@ def _suggestions(necessary: NecessaryResult | None, status: str, spec: Objective
 
 def certify(sigma1: System, sigma2: System, domain: Domain | None = None, W_degree: int = 0,
             Y_degree: int = 0, Y_variables=None, method: str = "sos", minimize=None,
-            fixed=None, embedding=None, margin: float = 1e-6, solver: str = "clarabel", *,
+            fixed=None, embedding=None, margin: float = 1e-6, solver: str = "auto", *,
             W_variables=None, maximize=None, grid=7, vertices: bool = True,
             schur: bool = True, precheck: bool = True, check_points: int = 2000,
             seed: int = 0, user_bounds=None, max_vertices: int = 64,
@@ -131,6 +131,8 @@ def certify(sigma1: System, sigma2: System, domain: Domain | None = None, W_degr
     check_points : random domain points for the sampled re-check (0 skips it).
     conditioning : "auto" (on a numerical failure, re-solve in coordinates from an easier
         problem), "none", or a :class:`~sos_sim.similarity.lmi.Congruence`.
+    solver : "auto" (Clarabel, or SCS for programs made only of large constant LMIs: see
+        :func:`.strategy.choose_solver`), or any solver name the SOS engine accepts.
     search : how one optimised constant is found: "direct" (one program with it free),
         "bisection" (feasibility solves; M grows with the constant, so this is exact up to 5%),
         "auto" (bisection for programs with large Gram blocks).  See :mod:`.strategy`.
@@ -177,7 +179,7 @@ def certify(sigma1: System, sigma2: System, domain: Domain | None = None, W_degr
     else:
         mats = {"A": comp.A, "B": comp.B, "C": comp.C, "E": comp.E}
         for i in nonconstant:
-            mats[f"J{i}"] = comp.E[:, i].jacobian(sp.Matrix(comp.x))
+            mats[f"J{i}"] = jacobian(comp.E[:, i], comp.x)
         pd = polynomial_data(mats, comp.f, comp.x, W_states, list(W_states) + list(Y_states),
                              domain, order=list(comp.x) + list(comp.w), user_bounds=user_bounds)
         notes += pd.notes
@@ -207,6 +209,10 @@ def certify(sigma1: System, sigma2: System, domain: Domain | None = None, W_degr
                                                       solve_options or {}, comp, domain)
     timings["build"] = log.pop("build")
     timings["solve"] = log.pop("solve")
+    if "solver_choice" in log:
+        choice = log.pop("solver_choice")
+        solver = choice["solver"]
+        notes.append(f"solver 'auto' chose {solver!r}: {choice['reason']}")
     built.details["bisection" if log.get("mode") == "bisection" else "conditioning"] = log
     if "note" in log:
         notes.append(log["note"])

@@ -15,7 +15,7 @@ import numpy as np
 import sympy as sp
 
 from ..poly import PolynomialMatrix
-from ..systems import Composite, Domain
+from ..systems import Composite, Domain, jacobian
 from ..systems.intervals import drop_dirac
 
 CHUNK_ENTRIES = 2e7
@@ -24,8 +24,8 @@ KILLING_TOLERANCE = 1e-6
 
 @dataclass
 class SampleCheck:
-    """Smallest eigenvalue of M over sampled points; ``passed`` when the smallest eigenvalue
-    after diagonal normalisation is >= -tolerance (a scale-free test)."""
+    """Smallest eigenvalue of D^{-1/2} M D^{-1/2} over sampled points (``passed`` when it is
+    >= -tolerance: a scale-free test), and λ_min(M) itself at the point where that is reached."""
 
     n_points: int
     min_eigenvalue: float
@@ -38,9 +38,9 @@ class SampleCheck:
     notes: list[str] = field(default_factory=list)
 
     def describe(self) -> str:
-        return (f"sampled check at {self.n_points} points (original functions): λ_min(M) = "
-                f"{self.min_eigenvalue:.3g}, after diagonal normalisation "
-                f"{self.min_eigenvalue_normalised:.3g}, scale max|M_ij| = {self.scale:.3g}, "
+        return (f"sampled check at {self.n_points} points (original functions): λ_min after "
+                f"diagonal normalisation {self.min_eigenvalue_normalised:.3g} (λ_min(M) there "
+                f"{self.min_eigenvalue:.3g}), scale max|M_ij| = {self.scale:.3g}, "
                 f"Killing residual {self.killing_residual:.2g}: "
                 + ("passed" if self.passed else "FAILED at " + _point_text(self.worst_point)))
 
@@ -148,7 +148,7 @@ def killing_residual_at(comp: Composite, W: PolynomialMatrix, meaning: Mapping[s
         e = comp.E[:, i]
         R = _along(W, comp.x, e, meaning, var_values, points, N)
         if e.free_symbols:
-            J = vectorise(e.jacobian(sp.Matrix(comp.x)), points, N)
+            J = vectorise(jacobian(e, comp.x), points, N)
             JW = J @ Wv
             R = R - JW - np.swapaxes(JW, 1, 2)
         worst = max(worst, float(np.abs(R).max(initial=0.0)) / scale)
@@ -190,14 +190,27 @@ def theorem1_at(comp: Composite, W: PolynomialMatrix, Y: PolynomialMatrix | None
     return M
 
 
-def min_eigenvalues(M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """λ_min of each matrix, raw and after D^{-1/2} M D^{-1/2} (D = diag M, floored)."""
-    raw = np.linalg.eigvalsh(M)[:, 0]
+def normalised(M: np.ndarray) -> np.ndarray:
+    """D^{-1/2} M D^{-1/2} (D = diag M, floored): a congruence, so the inertia is kept."""
     d = np.einsum("nii->ni", M)
     top = max(float(np.abs(d).max(initial=0.0)), 1e-300)
     s = 1.0 / np.sqrt(np.maximum(d, 1e-12 * top))
-    norm = np.linalg.eigvalsh(M * s[:, :, None] * s[:, None, :])[:, 0]
-    return raw, norm
+    return M * s[:, :, None] * s[:, None, :]
+
+
+def _screened_minimum(N: np.ndarray, best: float) -> tuple[float, int] | None:
+    """(λ_min, index) of the smallest eigenvalue in the batch ``N``, or None when a batched
+    Cholesky of N − (best − 1e-12) I shows that none is below ``best`` (4x cheaper)."""
+    if np.isfinite(best):
+        shifted = N - (best - 1e-12) * np.eye(N.shape[1])
+        try:
+            np.linalg.cholesky(shifted)
+            return None
+        except np.linalg.LinAlgError:
+            pass
+    eig = np.linalg.eigvalsh(N)[:, 0]
+    i = int(np.argmin(eig))
+    return float(eig[i]), i
 
 
 def sampled_check(comp: Composite, domain: Domain, W: PolynomialMatrix,
@@ -217,17 +230,18 @@ def sampled_check(comp: Composite, domain: Domain, W: PolynomialMatrix,
     N = len(next(iter(points.values())))
     k = comp.n + comp.p + comp.qd + comp.nw
     step = max(1, int(CHUNK_ENTRIES // (k * k)))
-    worst, worst_norm, scale, where = np.inf, np.inf, 0.0, 0
+    worst_norm, scale, where = np.inf, 0.0, 0
     for s in range(0, N, step):
         chunk = {v: a[s:s + step] for v, a in points.items()}
         M = theorem1_at(comp, W, Y, meaning, constants, chunk)
-        raw, norm = min_eigenvalues(M)
         scale = max(scale, float(np.abs(M).max(initial=0.0)))
-        i = int(np.argmin(raw))
-        if raw[i] < worst:
-            worst, where = float(raw[i]), s + i
-        worst_norm = min(worst_norm, float(norm.min(initial=np.inf)))
+        found = _screened_minimum(normalised(M), worst_norm)
+        if found is not None and found[0] < worst_norm:
+            worst_norm, where = found[0], s + found[1]
     point = {v: float(a[where]) for v, a in points.items()}
+    at_worst = theorem1_at(comp, W, Y, meaning, constants,
+                           {v: a[where:where + 1] for v, a in points.items()})
+    worst = float(np.linalg.eigvalsh(at_worst)[0, 0])
     few = {v: a[:200] for v, a in points.items()}
     killing = killing_residual_at(comp, W, meaning, few) if comp.qd else 0.0
     passed = bool(worst_norm >= -tolerance and killing <= KILLING_TOLERANCE)

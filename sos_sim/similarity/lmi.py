@@ -8,7 +8,12 @@
 
     M ⪰ 0  ⟺  S = [[ X − B Q⁻¹ Bᵀ,  (C W + D Y)ᵀ ],  [ C W + D Y,  R⁻¹ ]] ⪰ 0
 
-    of size n + p + qd instead of n + p + qd + 2m + q1 + q2.
+    of size n + p + qd instead of n + p + qd + 2m + q1 + q2.  When only some constants are
+    fixed, the rows of Q that only fixed constants touch (e.g. the disturbance block μ I when γ
+    is minimised) form a constant block Q_ff ≻ 0 decoupled from the rest, and the same identity
+    removes just that block (a partial Schur complement):
+
+    M ⪰ 0  ⟺  [[ X − B_f Q_ff⁻¹ B_fᵀ, Gᵀ, B_r ], [ G, R⁻¹, 0 ], [ B_rᵀ, 0, Q_rr ]] ⪰ 0.
 
     Ẇ = Σ_k (∂W/∂x_k) f_k            along the composite dynamics, ud eliminated
     ∂/∂θ = c ∂/∂s − s ∂/∂c           on a circle chart (s, c) = (sin θ, cos θ)
@@ -173,18 +178,40 @@ class Congruence:
 
 @dataclass
 class LMIInfo:
-    """What :func:`theorem1_matrix` built."""
+    """What :func:`theorem1_matrix` built: ``schur`` is "full", "partial" or "" (none)."""
 
     size: int
     full_size: int
-    schur: bool
+    schur: str
+
+
+def constant_rows(q_basis: tuple[np.ndarray, np.ndarray, np.ndarray], constants: Constants):
+    """Rows of Q that only fixed constants touch, when they form a block Q_ff ≻ 0 decoupled from
+    the other rows: ``(fixed_rows, kept_rows, Q_ff)``, or None."""
+    nw = q_basis[0].shape[0]
+    touched_by_free = np.zeros(nw, dtype=bool)
+    Qc = np.zeros((nw, nw))
+    for value, basis in zip((constants.gamma, constants.delta, constants.mu), q_basis):
+        if isinstance(value, Number):
+            Qc = Qc + float(value) * basis
+        else:
+            touched_by_free |= np.any(basis != 0, axis=0) | np.any(basis != 0, axis=1)
+    f = np.flatnonzero(~touched_by_free)
+    r = np.flatnonzero(touched_by_free)
+    if f.size == 0 or np.any(Qc[np.ix_(f, r)] != 0):
+        return None
+    Qff = Qc[np.ix_(f, f)]
+    if np.linalg.eigvalsh(0.5 * (Qff + Qff.T))[0] <= 0:
+        return None
+    return f, r, Qff
 
 
 def theorem1_matrix(A, B, C, D, E, W: AffineExpr, Wdot: AffineExpr | None,
                     Y: AffineExpr | None, constants: Constants,
                     q_basis: tuple[np.ndarray, np.ndarray, np.ndarray],
                     variables: Sequence[sp.Symbol] = (), schur: bool = True):
-    """M of Theorem 1 (or its Schur complement S when ``schur`` and Q is fixed).
+    """M of Theorem 1, or (``schur``) its Schur complement over the block of Q that the fixed
+    constants alone determine: all of Q when γ, δ, μ are fixed, else :func:`constant_rows`.
 
     Returns ``(matrix, LMIInfo)``.  ``q_basis`` is ``Composite.Q_basis()``; ``variables`` are the
     symbols of the indeterminates (to read sympy matrices); ``Y`` is None when qd = 0.
@@ -207,19 +234,26 @@ def theorem1_matrix(A, B, C, D, E, W: AffineExpr, Wdot: AffineExpr | None,
         G = G + as_polynomial(D, variables) @ Y
     Rinv = r_inverse(p, qd, constants.rho)
     full = n + p + qd + nw
-    use_schur = bool(schur and nw and constants.q_fixed)
     if nw == 0:
-        return bmat([[X, G.T], [G, Rinv]]), LMIInfo(n + p + qd, full, False)
+        return bmat([[X, G.T], [G, Rinv]]), LMIInfo(n + p + qd, full, "")
     B = as_polynomial(B, variables)
+    split = constant_rows(q_basis, constants) if schur else None
+    if split is None:
+        Q = q_matrix(q_basis, constants)
+        return bmat([[X, G.T, B], [G, Rinv, None], [B.T, None, Q]]), LMIInfo(full, full, "")
+    f, r, Qff = split
+    Qinv = np.linalg.inv(Qff)
+    Qinv = 0.5 * (Qinv + Qinv.T)
+    Bf = B[:, f]
+    BQB = Bf @ Qinv @ Bf.T
+    BQB = 0.5 * (BQB + BQB.T)
+    if r.size == 0:
+        return bmat([[X - BQB, G.T], [G, Rinv]]), LMIInfo(n + p + qd, full, "full")
+    Br = B[:, r]
     Q = q_matrix(q_basis, constants)
-    if use_schur:
-        Qinv = np.linalg.inv(Q)
-        Qinv = 0.5 * (Qinv + Qinv.T)
-        BQB = B @ Qinv @ B.T
-        BQB = 0.5 * (BQB + BQB.T)
-        return bmat([[X - BQB, G.T], [G, Rinv]]), LMIInfo(n + p + qd, full, True)
-    return (bmat([[X, G.T, B], [G, Rinv, None], [B.T, None, Q]]), LMIInfo(full, full, False))
-
+    Qrr = Q[np.ix_(r, r)]
+    return (bmat([[X - BQB, G.T, Br], [G, Rinv, None], [Br.T, None, Qrr]]),
+            LMIInfo(n + p + qd + r.size, full, "partial"))
 
 def evaluate_at(e: AffineExpr, values: Mapping[str, float]) -> AffineExpr:
     """The expression with its indeterminates replaced by numbers: a constant AffineExpr."""

@@ -24,7 +24,7 @@ import sympy as sp
 
 from ..poly import PolynomialMatrix
 from ..sos import SOSProgram
-from ..systems import Domain, System
+from ..systems import Domain, System, jacobian
 from ..systems.intervals import drop_dirac
 from .lmi import as_polynomial, metric_derivative
 from .problem import polynomial_data
@@ -143,7 +143,7 @@ def equilibria(f0: sp.Matrix, states, domain: Domain, n_starts: int = 20, seed: 
     if not states:
         return []
     F = sp.lambdify(states, list(f0), modules="numpy")
-    J = sp.lambdify(states, f0.jacobian(sp.Matrix(states)).applyfunc(drop_dirac).tolist(),
+    J = sp.lambdify(states, jacobian(f0, states).applyfunc(drop_dirac).tolist(),
                     modules="numpy")
     rng = np.random.default_rng(seed)
     starts = [np.zeros(len(states))]

@@ -65,7 +65,8 @@ class SimilarityResult:
                                                    for k, v in self.constants.items()))
         d = self.details
         if "lmi_size" in d:
-            schur = "used" if d["schur"] else "not used"
+            schur = {"full": "over all of Q", "partial": "over the fixed block of Q"}.get(
+                d["schur"], "not used")
             lines.append(f"LMI {d['lmi_size']}x{d['lmi_size']} (full Theorem 1 size "
                          f"{d['full_size']}; Schur complement {schur}), {d.get('n_lmis', 1)} "
                          f"LMI(s), margin {self.margin:g}")

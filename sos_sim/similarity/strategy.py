@@ -31,6 +31,25 @@ RELAX_FACTORS = (10.0, 100.0)
 PRELIMINARY_GRAM = 30
 PRELIMINARY_ROWS = 600
 SEARCH_FLOOR = 1e-9
+SCS_BLOCK = 48  # solver="auto": constant LMIs larger than this go to SCS (BENCHMARKS.md)
+
+
+def choose_solver(built: Built) -> tuple[str, str]:
+    """(solver, reason) for solver="auto".
+
+    Interior point (Clarabel) forms a dense matrix of side k(k+1)/2 per PSD block, so its cost
+    grows like k⁶: the RC ladder's 61 x 61 vertex LMIs took 9.8 s with Clarabel and 0.27 s with
+    SCS, its 111 x 111 ones did not finish with Clarabel.  SOS programs (Gram blocks) are the
+    opposite: SCS needed 67 s for PVTOL against 4 s with Clarabel.  So: SCS for programs made
+    only of constant LMIs with a block above SCS_BLOCK, Clarabel otherwise.
+    """
+    prog = built.program
+    largest = max((b.k for b in prog.psd_blocks), default=0)
+    if not prog.sos_constraints and largest > SCS_BLOCK:
+        return "scs", (f"constant LMIs only, largest PSD block {largest} > {SCS_BLOCK}: SCS "
+                       "(first order, sparse)")
+    kind = "SOS (Gram) blocks" if prog.sos_constraints else f"largest PSD block {largest}"
+    return "clarabel", f"{kind}: Clarabel (interior point)"
 
 
 def polynomial_matrix(res, expr, names) -> PolynomialMatrix:
@@ -218,21 +237,37 @@ def bisect(make, spec: ObjectiveSpec, conditioning, solver: str, opts: dict, com
 def solve_with_strategy(make, spec: ObjectiveSpec, conditioning, search: str, solver: str,
                         opts: dict, comp, domain):
     """(built, res, cong, spec_used, log): the direct program or a bisection (``search``)."""
-    target = None
+    target, built_seconds = None, 0.0
     if search == "auto":
         search = "direct"
         if _single_constant(spec) is not None and not isinstance(conditioning, Congruence) \
                 and conditioning != "none":
+            t = time.perf_counter()
             target = make(spec, None)
+            built_seconds = time.perf_counter() - t
             if _is_big(target):
                 search = "bisection"
+    chosen = None
+    if solver == "auto":
+        if target is None:
+            t = time.perf_counter()
+            target = make(spec, conditioning if isinstance(conditioning, Congruence) else None)
+            built_seconds += time.perf_counter() - t
+        solver, why = choose_solver(target)
+        chosen = {"solver": solver, "reason": why}
     if search == "bisection":
         if _single_constant(spec) is None:
             raise ValueError("search='bisection' needs one optimised constant (minimize='gamma', "
                              "'delta' or 'mu', or maximize='eta')")
-        return bisect(make, spec, conditioning, solver, opts, comp, domain)
+        out = bisect(make, spec, conditioning, solver, opts, comp, domain)
+        if chosen:
+            out[4]["solver_choice"] = chosen
+        return out
     if search != "direct":
         raise ValueError(f"search must be 'auto', 'direct' or 'bisection', got {search!r}")
     built, res, cong, log = _solve(make, spec, conditioning, solver, opts, comp, domain,
                                    target=target)
+    log["build"] += built_seconds
+    if chosen:
+        log["solver_choice"] = chosen
     return built, res, cong, spec, log

@@ -8,9 +8,10 @@ from .errors import (AbstractionError, CompositeError, DomainError, ExpressionEr
 from .intervals import IntervalAbstraction, abstract_nonpolynomial, enclose
 from .lifting import TrigLift, lift_trig
 from .parse import FreeNames, check_grammar, expr_to_str, parse_expression, real_symbol
-from .system import System
+from .system import System, jacobian
 
 __all__ = [
+    "jacobian",
     "AbstractionError", "Composite", "CompositeError", "Domain", "DomainError",
     "ExpressionError", "FreeNames", "IntervalAbstraction", "System", "SystemDefinitionError",
     "SystemsError", "TrigLift", "abstract_nonpolynomial", "check_grammar", "composite",

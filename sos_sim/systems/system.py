@@ -36,10 +36,20 @@ def _names(seq: Any, role: str, owner: str) -> list[str]:
     return out
 
 
-def _jacobian(vec: sp.Matrix, variables: Sequence[sp.Symbol]) -> sp.Matrix:
+def jacobian(vec: sp.Matrix, variables: Sequence[sp.Symbol]) -> sp.Matrix:
+    """d vec / d variables, differentiating each entry only by the symbols it contains (a
+    100-state ladder has ~3 per row: 300 derivatives instead of 10,000)."""
+    J = sp.zeros(vec.rows, len(variables))
     if not variables or vec.rows == 0:
-        return sp.zeros(vec.rows, len(variables))
-    return vec.jacobian(sp.Matrix(variables))
+        return J
+    column = {v: j for j, v in enumerate(variables)}
+    for i in range(vec.rows):
+        e = vec[i]
+        for v in e.free_symbols:
+            j = column.get(v)
+            if j is not None:
+                J[i, j] = e.diff(v)
+    return J
 
 
 def _matrix_rows(value: Any, owner: str) -> list[list[Any]]:
@@ -161,21 +171,29 @@ class System:
     p = property(lambda self: len(self.outputs), doc="number of outputs")
     qd = property(lambda self: self.Ed.cols, doc="number of driving inputs (columns of Ed)")
 
+    def _derivative(self, key: str, vec: sp.Matrix, variables) -> sp.Matrix:
+        """A Jacobian, computed once per system (certify, the Theorem 2 check and the sampled
+        re-check all need it; for a 100-state ladder each costs seconds in sympy)."""
+        cache = self.__dict__.setdefault("_jacobians", {})
+        if key not in cache:
+            cache[key] = jacobian(vec, variables)
+        return cache[key].copy()
+
     def jacobian_x(self) -> sp.Matrix:
         """df/dx, n x n (parameters substituted)."""
-        return _jacobian(self.f, self.states)
+        return self._derivative("jacobian_x", self.f, self.states)
 
     def jacobian_u(self) -> sp.Matrix:
         """df/du, n x m."""
-        return _jacobian(self.f, self.inputs)
+        return self._derivative("jacobian_u", self.f, self.inputs)
 
     def jacobian_d(self) -> sp.Matrix:
         """df/dd, n x q."""
-        return _jacobian(self.f, self.disturbances)
+        return self._derivative("jacobian_d", self.f, self.disturbances)
 
     def output_jacobian(self) -> sp.Matrix:
         """dg/dx, p x n."""
-        return _jacobian(self.g, self.states)
+        return self._derivative("output_jacobian", self.g, self.states)
 
     def __repr__(self) -> str:
         label = f"{self.name!r}, " if self.name else ""

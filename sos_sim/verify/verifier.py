@@ -12,7 +12,8 @@ Pass criteria (defaults in :class:`VerifyOptions`), all at every sampled point o
 Sampling is not a proof between the points (an SOS certificate is); it is an independent
 re-check that catches a wrong or corrupted certificate.  Screening (on by default): once a
 smallest eigenvalue lam* is known, a batch is first tested with one batched Cholesky of
-N - (lam* - 1e-12) I; only batches where that fails get a full batched eigvalsh.  The reported
+N - (lam* - 1e-12) I (as M - (lam* - 1e-12) D, the same test without forming N); only batches
+where that fails get a full batched eigvalsh.  The reported
 minimum is therefore exact up to 1e-12 in the normalised units, and far cheaper to obtain.
 """
 
@@ -133,10 +134,64 @@ class _Min:
         if eig[i] < self.value:
             self.value, self.index = float(eig[i]), points[i].copy()
 
+    def update_normalised(self, M: np.ndarray, points: np.ndarray,
+                          scratch: np.ndarray | None = None, head: int = 0) -> None:
+        """As ``update`` for N = D^-1/2 M D^-1/2, screened without forming N: N − tI ≻ 0
+        ⟺ M − tD ≻ 0 (a congruence), so the screen shifts M's diagonal by t·D in place and
+        puts it back; N is formed only for the batches that fail the screen.  ``head``: the
+        rows after it form a block that is the same at every point (see _positive_definite)."""
+        if not len(M):
+            return
+        d = np.diagonal(M, axis1=1, axis2=2).copy()
+        unit = np.where(d > 0, d, 1.0)
+        if self.screen and math.isfinite(self.value):
+            diag = np.einsum("...ii->...i", M)
+            diag -= (self.value - SCREEN_SLACK) * unit
+            try:
+                if _positive_definite(M, head):
+                    self.screened += len(M)
+                    return
+            finally:
+                diag[...] = d
+        self.full += len(M)
+        N = _normalise(M, scratch if scratch is not None and scratch.shape == M.shape else None)
+        eig = np.linalg.eigvalsh(N)[:, 0]
+        i = int(np.argmin(eig))
+        if eig[i] < self.value:
+            self.value, self.index = float(eig[i]), points[i].copy()
+
     def bad(self, points: np.ndarray) -> None:
         """Points where the matrix is not finite: the worst possible value."""
         if len(points) and self.value > -math.inf:
             self.value, self.index = -math.inf, points[0].copy()
+
+
+def _positive_definite(M: np.ndarray, head: int = 0) -> bool:
+    """Whether every matrix of the stack is positive definite (batched Cholesky).
+
+    When the trailing block K = M[:, head:, head:] is the same for the whole stack (R^-1 and Q
+    of Theorem 1 are constants) and large, M ≻ 0 ⟺ K ≻ 0 and X − Hᵀ K⁻¹ H ≻ 0: one Cholesky
+    of K, two batched GEMMs and a Cholesky of the head block, 2.7x faster than a Cholesky of M
+    at 211 x 211 (the RC ladder).
+    """
+    size = M.shape[-1]
+    if head < 1 or size - head < 32 or not np.array_equal(M[0, head:, head:], M[-1, head:, head:]):
+        try:
+            np.linalg.cholesky(M)
+            return True
+        except np.linalg.LinAlgError:
+            return False
+    try:
+        L = np.linalg.cholesky(M[0, head:, head:])
+    except np.linalg.LinAlgError:
+        return False
+    V = np.linalg.solve(L, np.eye(size - head)) @ M[:, head:, :head]
+    S = M[:, :head, :head] - np.swapaxes(V, -1, -2) @ V
+    try:
+        np.linalg.cholesky(S)
+        return True
+    except np.linalg.LinAlgError:
+        return False
 
 
 def _normalise(M: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
@@ -199,14 +254,13 @@ def verify_certificate(cert: Certificate | dict | str | os.PathLike,
         M, W, kill = model.assemble(env, count, reuse=True)
         if scratch is None or scratch.shape != M.shape:
             scratch = np.empty_like(M)
-        N = _normalise(M, scratch)
-        finite = np.isfinite(N.sum(axis=(1, 2)))  # one pass; nan/inf anywhere shows in the sum
+        finite = np.isfinite(M.sum(axis=(1, 2)))  # one pass; nan/inf anywhere shows in the sum
         if not finite.all():
             m_min.bad(batch[~finite])
-            N, batch_ok = N[finite], batch[finite]
+            M, batch_ok = M[finite], batch[finite]
         else:
             batch_ok = batch
-        m_min.update(N, batch_ok)
+        m_min.update_normalised(M, batch_ok, scratch, head=model.sizes["n"])
         killing = max(killing, float(np.nan_to_num(kill, nan=np.inf).max(initial=0.0)))
         w_scale = max(w_scale, float(np.nan_to_num(np.abs(W), nan=np.inf).max(initial=0.0)))
         if not w_constant:

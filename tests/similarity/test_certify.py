@@ -31,7 +31,7 @@ def test_reflexivity_linear(systems, independent):
     s1, s2 = systems.linear("1"), System(["x2"], ["u2"], ["-x2 + u2"], ["x2"], driving=[[1]])
     r = certify(s1, s2)
     assert r.status == "certified" and r.certified and r.is_proof
-    assert r.details["schur"] and r.details["lmi_size"] == 4 and r.details["full_size"] == 6
+    assert r.details["schur"] == "full" and r.details["lmi_size"] == 4 and r.details["full_size"] == 6
     assert set(r.constants) == {"gamma", "delta", "mu", "eta"}
     assert any("default" in n for n in r.notes)
     assert r.check.passed and r.check.min_eigenvalue > 0
@@ -195,7 +195,7 @@ def test_certificate_dict(systems):
     assert cert["format"] == "sos-sim/similarity-certificate" and cert["version"] == 1
     assert cert["W"]["shape"] == [2, 2] and cert["Y"]["shape"] == [1, 2]
     assert cert["constants"] == r.constants
-    assert cert["method"]["margin"] == 1e-6 and cert["method"]["schur"] is True
+    assert cert["method"]["margin"] == 1e-6 and cert["method"]["schur"] == "full"
     json.dumps(cert)
 
 
@@ -247,7 +247,7 @@ def test_bisection_agrees_with_the_direct_optimum(systems, independent):
     lo, hi = bis.details["bisection"]["bracket"]
     assert bis.constants["gamma"] == hi and hi / lo <= 1.05
     assert direct.constants["gamma"] <= hi * (1 + 1e-6) and lo <= direct.constants["gamma"] * 1.05
-    assert bis.details["schur"] is True  # γ fixed in each feasibility solve: Schur form
+    assert bis.details["schur"] == "full"  # γ fixed in each feasibility solve: Schur form
     _recheck(independent, s1, s2, BOX, bis)
     with pytest.raises(ValueError, match="one optimised constant"):
         certify(s1, s2, BOX, minimize="gamma+delta", fixed={"mu": 0.1}, search="bisection")

@@ -50,7 +50,7 @@ def test_full_matrix_matches_numpy():
     consts = Constants(0.3, 0.2, 0.1, 1 / 0.5)
     M, info = theorem1_matrix(comp.A, comp.B, comp.C, comp.D, comp.E, W, None, Y, consts,
                               comp.Q_basis(), schur=False)
-    assert (info.size, info.full_size, info.schur) == (4 + 1 + 1 + 3, 9, False)
+    assert (info.size, info.full_size, info.schur) == (4 + 1 + 1 + 3, 9, "")
     z = _random_point(prog, np.random.default_rng(0))
     Wv, Yv = W.value(z).coefficients[0], Y.value(z).coefficients[0]
     assert np.allclose(M.value(z).coefficients[0], _numpy_theorem1(comp, Wv, Yv, .3, .2, .1, .5))
@@ -64,13 +64,45 @@ def test_schur_form_is_the_complement_of_Q():
     consts = Constants(0.3, 0.2, 0.1, 2.0)
     S, info = theorem1_matrix(comp.A, comp.B, comp.C, comp.D, comp.E, W, None, Y, consts,
                               comp.Q_basis())
-    assert info.schur and info.size == 6 and info.full_size == 9
+    assert info.schur == "full" and info.size == 6 and info.full_size == 9
     z = _random_point(prog, np.random.default_rng(1))
     Wv, Yv = W.value(z).coefficients[0], Y.value(z).coefficients[0]
     full = _numpy_theorem1(comp, Wv, Yv, .3, .2, .1, .5)
     k = info.size
     expected = full[:k, :k] - full[:k, k:] @ np.linalg.inv(full[k:, k:]) @ full[k:, :k]
     assert np.allclose(S.value(z).coefficients[0], expected)
+
+
+def test_partial_schur_removes_only_the_fixed_block_of_Q():
+    """γ free, δ and μ fixed: the disturbance rows (μ I) are a constant block decoupled from the
+    input rows, and the partial Schur complement over them matches numpy's."""
+    comp = _pair()
+    prog = SOSProgram([])
+    W = prog.new_symmetric("W", comp.n)
+    Y = prog.new_polynomial_matrix("Y", (comp.qd, comp.n), degree=0)
+    g, rho = prog.new_scalar("gamma"), prog.new_scalar("rho")
+    S, info = theorem1_matrix(comp.A, comp.B, comp.C, comp.D, comp.E, W, None, Y,
+                              Constants(g, 0.2, 0.1, rho), comp.Q_basis())
+    assert info.schur == "partial" and info.size == 8 and info.full_size == 9
+    z = _random_point(prog, np.random.default_rng(5))
+    gv, rv = g.value(z).coefficients[0], rho.value(z).coefficients[0]
+    Wv, Yv = W.value(z).coefficients[0], Y.value(z).coefficients[0]
+    full = _numpy_theorem1(comp, Wv, Yv, gv, .2, .1, 1 / rv)
+    keep, f = list(range(8)), [8]
+    expected = full[np.ix_(keep, keep)] - full[np.ix_(keep, f)] @ np.linalg.inv(
+        full[np.ix_(f, f)]) @ full[np.ix_(f, keep)]
+    assert np.allclose(S.value(z).coefficients[0], expected)
+
+
+def test_no_partial_schur_when_every_row_of_Q_has_a_free_constant():
+    comp = _pair()
+    prog = SOSProgram([])
+    W = prog.new_symmetric("W", comp.n)
+    Y = prog.new_polynomial_matrix("Y", (comp.qd, comp.n), degree=0)
+    g, mu = prog.new_scalar("gamma"), prog.new_scalar("mu")
+    _, info = theorem1_matrix(comp.A, comp.B, comp.C, comp.D, comp.E, W, None, Y,
+                              Constants(g, 0.2, mu, 2.0), comp.Q_basis())
+    assert info.schur == "" and info.size == 9
 
 
 def test_free_constants_make_Q_a_decision():
@@ -80,8 +112,8 @@ def test_free_constants_make_Q_a_decision():
     Y = prog.new_polynomial_matrix("Y", (comp.qd, comp.n), degree=0)
     g, rho = prog.new_scalar("gamma"), prog.new_scalar("rho")
     M, info = theorem1_matrix(comp.A, comp.B, comp.C, comp.D, comp.E, W, None, Y,
-                              Constants(g, 0.2, 0.1, rho), comp.Q_basis())
-    assert not info.schur and info.size == 9  # Q is not constant: no Schur complement
+                              Constants(g, 0.2, 0.1, rho), comp.Q_basis(), schur=False)
+    assert not info.schur and info.size == 9
     z = _random_point(prog, np.random.default_rng(2))
     gv, rv = g.value(z).coefficients[0], rho.value(z).coefficients[0]
     Wv, Yv = W.value(z).coefficients[0], Y.value(z).coefficients[0]

@@ -162,3 +162,23 @@ def test_a_pvtol_sized_certificate_runs_fast(factories):
     mutated["problem"]["domain"]["box"] = {"th": [-1.0472, 1.0472]}
     with pytest.raises(VerificationError, match="u21"):
         verify_certificate(mutated, **FAST)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_block_screen_agrees_with_a_cholesky_of_the_whole_matrix(seed):
+    """The Schur-complement screen over a constant trailing block (R^-1, Q) decides positive
+    definiteness exactly as a Cholesky of M does, for stacks on both sides of the boundary."""
+    from sos_sim.verify.verifier import _positive_definite
+
+    rng = np.random.default_rng(seed)
+    head, tail, count = 20, 40, 16
+    size = head + tail
+    A = rng.normal(size=(count, size, size))
+    M = A @ np.swapaxes(A, 1, 2) / size
+    M[:, head:, head:] = M[0, head:, head:]
+    lam = np.linalg.eigvalsh(M)[:, 0]
+    for shift in (0.5 * lam.min(), 0.5 * (lam.min() + lam.max()), 1.01 * lam.max()):
+        S = M - shift * np.eye(size)
+        expected = bool((np.linalg.eigvalsh(S)[:, 0] > 0).all())
+        assert _positive_definite(S.copy(), head) is expected
+        assert _positive_definite(S.copy(), 0) is expected
