@@ -2,12 +2,16 @@
 obtained by square-root balanced truncation of the ladder's linear part, written as a spec file.
 
     Σ1:  x' = A1 x + φ(x) + B u + E1 d1,   y = x¹,   A1 = tridiag(1, −2, 1),
-         φ1 = −sign(x¹)(x¹)² − 1, φ_i = −1 (i > 1),  B = e1,  E1 = 0.1 A1 (d1 ∈ Rⁿ)
+         φ1 = −sign(x¹)(x¹)²,  B = e1,  E1 = 0.1 A1 (d1 ∈ Rⁿ)
     Σ2:  z' = Ar z + Br u + Ed ud,  y = Cr z,   (Ar, Br, Cr) balanced truncation of (A1, B, e1ᵀ),
          Ed = I_r (every reduced state is driven)
 
-The constant −1 entries of φ (the paper's column of ones) do not change any Jacobian and are kept
-as constant terms.  The domain bounds x¹ to [−√3, √3], so that φ(x¹) ∈ [−3, 3] (the paper's bound);
+The paper's column of ones under φ (a constant −1 in every node) is left out: it changes no
+Jacobian, so Theorem 1's conditions are the same with or without it, but the reduced model of the
+linear part does not reproduce that constant drive.  With it, the certified pair violates
+Definition 3 along a simulated run (scripts/reproduce_paper.py measured ∫‖y1 − y2‖² = 1.84e4
+against a right-hand side of −8869 over 30 s): the driving input pulls z towards P x1, which the
+constant drives away.  The domain bounds x¹ to [−√3, √3], so that φ(x¹) ∈ [−3, 3] (the paper's bound);
 the Jacobian entry −2|x¹| becomes an interval parameter in [−2√3, 0].
 
 The spec asks for feasibility at γ = μ = 1, δ = 0.02, η = 0.1 with margin 1e-3 (W and Y constant,
@@ -66,7 +70,6 @@ def spec_text(n: int, order: int) -> str:
         terms += [f"{fmt(E1[i, j])}*{ds[j]}" for j in range(n) if E1[i, j] != 0]
         if i == 0:
             terms += ["-sign(x1)*x1**2", "u1"]
-        terms.append("-1")
         dyn1.append(" + ".join(terms))
     zs = [f"z{i + 1}" for i in range(order)]
     dyn2 = []

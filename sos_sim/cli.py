@@ -2,13 +2,20 @@
 
 Exit codes: 0 success (certified, all passed, condition holds), 1 a negative answer (not
 certified, a certificate failed, the necessary condition fails), 2 an input that cannot be used.
+
+``certify`` shows its progress (the INFO lines of the "sos_sim" logger, with the elapsed time)
+on stderr unless ``--quiet``; stdout carries only the result (text or ``--json``).
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
+import logging
+import os
 import sys
+import time
 import warnings
 from typing import Any
 
@@ -45,11 +52,66 @@ def _load_spec(path: str):
 
 def _certify_options(spec, args) -> dict[str, Any]:
     options = dict(spec.options)
-    for key in ("method", "solver", "W_degree", "Y_degree", "margin"):
+    for key in ("method", "solver", "W_degree", "Y_degree", "margin", "route", "rate"):
         value = getattr(args, key, None)
         if value is not None:
             options[key] = value
     return options
+
+
+class _Elapsed(logging.Formatter):
+    """``[  12.3s] message``: seconds since the command started."""
+
+    def __init__(self, start: float):
+        super().__init__()
+        self.start = start
+
+    def format(self, record: logging.LogRecord) -> str:
+        return f"[{record.created - self.start:7.1f}s] {record.getMessage()}"
+
+
+@contextlib.contextmanager
+def progress(enabled: bool, stream=None):
+    """Show the INFO lines of the "sos_sim" logger on ``stream`` (stderr) while active; the
+    logger's level and handlers are restored afterwards."""
+    if not enabled:
+        yield
+        return
+    logger = logging.getLogger("sos_sim")
+    handler = logging.StreamHandler(stream if stream is not None else sys.stderr)
+    handler.setFormatter(_Elapsed(time.time()))
+    handler.setLevel(logging.INFO)
+    level = logger.level
+    logger.addHandler(handler)
+    if logger.getEffectiveLevel() > logging.INFO:
+        logger.setLevel(logging.INFO)
+    try:
+        yield
+    finally:
+        logger.removeHandler(handler)
+        logger.setLevel(level)
+
+
+@contextlib.contextmanager
+def _stdout_to_stderr(enabled: bool):
+    """Send what writes to file descriptor 1 (a solver's own log, printed by native code) to
+    stderr, so that ``--json`` output on stdout stays parseable."""
+    if not enabled:
+        yield
+        return
+    sys.stdout.flush()
+    try:
+        saved = os.dup(1)
+    except OSError:  # no usable descriptor 1 (embedded interpreters): nothing to protect
+        yield
+        return
+    try:
+        os.dup2(2, 1)
+        yield
+    finally:
+        sys.stdout.flush()
+        os.dup2(saved, 1)
+        os.close(saved)
 
 
 def cmd_certify(args) -> int:
@@ -61,17 +123,25 @@ def cmd_certify(args) -> int:
     options = _certify_options(spec, args)
     if args.verbose:
         options.setdefault("solve_options", {})["verbose"] = True
-    print(f"certifying {args.spec} (method {options.get('method', 'sos')})", file=sys.stderr)
-    try:
-        result = certify(spec.sigma1, spec.sigma2, spec.domain, **options)
-    except (SimilarityError, ValueError) as exc:
-        raise InputError(f"{args.spec}: {exc}") from None
+    log = logging.getLogger("sos_sim.cli")
+    with progress(not args.quiet):
+        log.info("certifying %s (route %s, method %s)", args.spec,
+                 options.get("route", "theorem1"), options.get("method", "sos"))
+        try:
+            with _stdout_to_stderr(args.verbose and args.json):
+                result = certify(spec.sigma1, spec.sigma2, spec.domain, **options)
+        except (SimilarityError, ValueError) as exc:
+            raise InputError(f"{args.spec}: {exc}") from None
+        report = None
+        if result.certified:
+            log.info("independent check of the certificate (sos_sim.verify)")
+            certificate = result.certificate()
+            report = verify_certificate(certificate)
+            log.info("independent check: %s", "passed" if report.passed else "FAILED")
     payload: dict[str, Any] = {"spec": args.spec, "status": result.status, "summary": result.summary()}
-    if not result.certified:
+    if report is None:
         _emit(args, payload, result.summary())
         return 1
-    certificate = result.certificate() if callable(result.certificate) else result.certificate
-    report = verify_certificate(certificate)
     payload["verify"] = report.to_dict()
     if not report.passed:
         payload["written"] = None
@@ -211,7 +281,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--W-degree", dest="W_degree", type=int)
     p.add_argument("--Y-degree", dest="Y_degree", type=int)
     p.add_argument("--margin", type=float)
-    p.add_argument("--verbose", action="store_true", help="show the solver's iterations")
+    p.add_argument("--route", choices=["theorem1", "theorem3"],
+                   help="theorem1 (default: W, Y and the constants in one program) or theorem3 "
+                   "(a contraction metric with --rate first, then the constants)")
+    p.add_argument("--rate", type=float, help="the contraction rate lambda > 0 of --route "
+                   "theorem3 (default 0.1)")
+    p.add_argument("--verbose", action="store_true", help="show the solver's iterations "
+                   "(on stderr with --json)")
+    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     p.set_defaults(func=cmd_certify)
 
     p = sub.add_parser("verify", help="re-check stored certificates by sampling")

@@ -1,7 +1,9 @@
 """Exit codes and outputs of the sos-sim command line (0 yes, 1 no, 2 unusable input)."""
 
 import json
+import logging
 import pathlib
+import re
 import subprocess
 import sys
 
@@ -102,3 +104,58 @@ def test_certify_refuses_an_infeasible_pair(tmp_path):
     cert = tmp_path / "never.json"
     assert main(["certify", str(spec), "-o", str(cert)]) == 1
     assert not cert.exists()
+
+
+CUBIC_SPEC = SCALAR_SPEC.replace("-x1 + u1", "-x1 - x1**3 + u1")
+PROGRESS = re.compile(r"^\[\s*\d+\.\d+s\] ", re.M)
+
+
+@pytest.mark.solver
+def test_certify_shows_progress_on_stderr_only(tmp_path, capsys):
+    spec = tmp_path / "pair.toml"
+    spec.write_text(SCALAR_SPEC)
+    assert main(["certify", str(spec), "-o", str(tmp_path / "c.json"), "--json"]) == 0
+    out, err = capsys.readouterr()
+    payload = json.loads(out)  # stdout is the JSON document alone
+    assert payload["status"] == "certified" and not PROGRESS.search(out)
+    lines = [line for line in err.splitlines() if PROGRESS.match(line)]
+    text = "\n".join(lines)
+    for stage in ("certifying", "composite:", "Theorem 2 precheck", "polynomial data:",
+                  "built Theorem 1", "solve Theorem 1 (vertex) with clarabel",
+                  "solve Theorem 1 (vertex): optimal", "sampled check:", "done: certified",
+                  "independent check: passed"):
+        assert stage in text, (stage, text)
+    assert re.search(r"optimal \(CLARABEL: \w+\) in \d+\.\d+ s", text)
+    assert logging.getLogger("sos_sim").handlers == []  # the handler is removed afterwards
+
+
+@pytest.mark.solver
+def test_grid_progress_and_quiet(tmp_path, capsys):
+    spec = tmp_path / "cubic.toml"
+    spec.write_text(CUBIC_SPEC.replace('method = "sos"', 'method = "grid"'))
+    assert main(["certify", str(spec), "-o", str(tmp_path / "g.json")]) == 1  # not a proof
+    out, err = capsys.readouterr()
+    assert "NOT A PROOF" in out and not PROGRESS.search(out)
+    points = re.findall(r"grid point (\d+)/(\d+)", err)
+    assert points and points[-1][0] == points[-1][1] == "7"
+    assert "grid: 7 point(s) over x1 (7)" in err and "done: grid_feasible" in err
+    assert main(["certify", str(spec), "-o", str(tmp_path / "g.json"), "--quiet"]) == 1
+    out, err = capsys.readouterr()
+    assert "NOT A PROOF" in out and err == ""
+
+
+@pytest.mark.solver
+def test_certify_route_theorem3_from_the_command_line(tmp_path, capsys):
+    spec = tmp_path / "cubic.toml"
+    spec.write_text(CUBIC_SPEC.replace(
+        "fixed = { gamma = 1.0, delta = 1.0, mu = 1.0, eta = 0.1 }",
+        'minimize = "gamma+delta+mu"\nfixed = { eta = 0.1 }\nroute = "theorem3"'))
+    cert = tmp_path / "t3.json"
+    assert main(["certify", str(spec), "-o", str(cert), "--rate", "0.2"]) == 0
+    out, err = capsys.readouterr()
+    assert "route theorem3 with rate 0.2" in out
+    assert "Theorem 3 route, stage 1" in err and "stage 1: optimal" in err
+    method = json.loads(cert.read_text())["method"]
+    assert method["route"] == "theorem3" and method["rate"] == 0.2
+    assert main(["certify", str(spec), "-o", str(cert), "--rate", "-1"]) == 2
+    assert "rate must be a finite number > 0" in capsys.readouterr().err

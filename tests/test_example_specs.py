@@ -1,7 +1,9 @@
 """The shipped example specs, certified end to end as a user runs them.
 
-Each certificate found is re-checked twice: by certify's own sampled check at 10⁴ random domain
-points with the original (unlifted) functions, and by the independent verifier.
+Each certificate found is re-checked twice: by certify's own sampled check with the original
+(unlifted) functions at 10⁴ random domain points (2,000 for the 211 × 211 ladder, whose stored
+certificate the verifier re-checks at 40,963 points in test_stored_certificates), and by the
+independent verifier.
 """
 
 from __future__ import annotations
@@ -22,14 +24,14 @@ ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"
 
 
-def _certify(spec, **overrides):
+def _certify(spec, check_points=10_000, **overrides):
     options = dict(spec.options) | overrides
-    return certify(spec.sigma1, spec.sigma2, spec.domain, check_points=10_000, **options)
+    return certify(spec.sigma1, spec.sigma2, spec.domain, check_points=check_points, **options)
 
 
-def _assert_certified(result):
+def _assert_certified(result, points=10_000):
     assert result.status == "certified", result.summary()
-    assert result.check.n_points == 10_000 and result.check.passed
+    assert result.check.n_points == points and result.check.passed
     report = verify_certificate(result.certificate(), samples=4096, random_samples=1024)
     assert report.passed, report.summary()
     return report
@@ -57,8 +59,8 @@ def test_moore_greitzer_contracting_variant_is_certified():
 
 
 def test_rc_ladder_n100_is_certified_by_scs_on_the_partial_schur_form():
-    result = _certify(load_spec(EXAMPLES / "rc_ladder.toml"))
-    _assert_certified(result)
+    result = _certify(load_spec(EXAMPLES / "rc_ladder.toml"), check_points=2000)
+    _assert_certified(result, points=2000)
     d = result.details
     assert result.method == "vertex" and d["n_lmis"] == 2
     assert d["full_size"] == 211 and d["lmi_size"] == 109 and d["schur"] == "full"

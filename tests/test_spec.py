@@ -61,3 +61,10 @@ def test_missing_file_and_missing_table(tmp_path):
         load_spec(tmp_path / "nope.toml")
     with pytest.raises(SpecError, match=r"missing table \[domain\]"):
         parse_spec({"sigma1": {}, "sigma2": {}})
+
+
+def test_route_and_rate_are_certify_options(tmp_path):
+    spec = load_spec(write(tmp_path, GOOD + 'route = "theorem3"\nrate = 0.5\n'))
+    assert spec.options["route"] == "theorem3" and spec.options["rate"] == 0.5
+    with pytest.raises(SpecError, match=r"\[certify\]: unknown key 'rates'; did you mean 'rate'"):
+        load_spec(write(tmp_path, GOOD + "rates = 0.5\n"))

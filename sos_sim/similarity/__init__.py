@@ -2,6 +2,7 @@
 the sampled re-check.
 
     certify(sigma1, sigma2, domain, ...)  ->  SimilarityResult   (status, constants, W, Y, ...)
+    certify(..., route="theorem3", rate=λ)   Theorem 3's two stages: contraction metric, constants
     check_necessary(sigma1, domain)       ->  NecessaryResult    (.holds, .verdict, .diagnosis)
     trade_off(sigma1, sigma2, domain, etas)  ->  [SimilarityResult]  (γ+δ+μ against fixed η)
     theorem1_matrix(A, B, C, D, E, W, Wdot, Y, constants, q_basis)   the LMI as an SOS expression
@@ -17,9 +18,10 @@ from .necessary import NecessaryResult, check_necessary
 from .objective import DEFAULTS, ObjectiveSpec, objective_spec
 from .problem import Chart, PolynomialData, polynomial_data
 from .result import STATUSES, SimilarityResult
+from .theorem3 import DEFAULT_RATE, ROUTES
 
 __all__ = [
-    "DEFAULTS", "METHODS", "STATUSES", "Chart", "Congruence", "Constants", "KillingError",
+    "DEFAULTS", "DEFAULT_RATE", "METHODS", "ROUTES", "STATUSES", "Chart", "Congruence", "Constants", "KillingError",
     "LMIInfo", "MethodError", "NecessaryResult", "ObjectiveError", "ObjectiveSpec",
     "PolynomialData", "SampleCheck", "SimilarityError", "SimilarityResult", "certify",
     "check_necessary", "evaluate_at", "killing_residual", "metric_derivative", "objective_spec",

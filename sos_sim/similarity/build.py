@@ -7,12 +7,20 @@
     grid     one constant LMI per grid point, with the original functions (NOT a proof)
 
     W − margin·I ⪰ 0 (constant W) or SOS on the domain of W's variables (polynomial W).
+
+What is imposed is a :class:`Form`: by default Theorem 1 with W, Y decision variables; the two
+stages of Theorem 3's route (:mod:`.theorem3`) change the matrix, the unknowns and the bounds on
+W, and reuse everything else (lifting, vertices, grids, Killing equalities, congruences).
+Programs log their solves (start, end, seconds) and grids their progress on the "sos_sim"
+logger at INFO level.
 """
 
 from __future__ import annotations
 
 import itertools
+import logging
 import math
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -22,12 +30,65 @@ from ..sos import AffineExpr, SOSProgram
 from ..systems import Composite, Domain, lift_trig
 from .check import vectorise
 from .errors import GRID_NEEDS_BOX, MethodError
-from .lmi import (Congruence, Constants, as_polynomial, directional_derivative, evaluate_at,
-                  killing_residual, metric_derivative, theorem1_matrix)
+from .lmi import (Congruence, Constants, LMIInfo, as_polynomial, directional_derivative,
+                  evaluate_at, killing_residual, metric_derivative, theorem1_matrix)
 from .objective import ObjectiveSpec
 from .problem import Chart, PolynomialData, chart_basis
 
 MAX_GRID_POINTS = 20000
+GRID_PROGRESS_STEPS = 10  # log "grid point i/N" about every N/10 points
+
+_log = logging.getLogger(__name__)
+
+
+class LoggedProgram(SOSProgram):
+    """An :class:`SOSProgram` that reports each solve (size, solver, status, seconds) on the
+    "sos_sim" logger: the progress of a long run, whichever strategy calls ``solve``."""
+
+    label = "program"
+
+    def solve(self, solver: str = "clarabel", **options):
+        largest = max((b.k for b in self.psd_blocks), default=0)
+        _log.info("solve %s with %s: %d PSD block(s) (largest %d), %d SOS constraint(s), "
+                  "%d decision columns", self.label, solver, len(self.psd_blocks), largest,
+                  len(self.sos_constraints), self.n_cols - 1)
+        t = time.perf_counter()
+        res = super().solve(solver, **options)
+        _log.info("solve %s: %s (%s: %s) in %.2f s", self.label, res.status, res.solver,
+                  res.solver_status, time.perf_counter() - t)
+        return res
+
+
+class Form:
+    """What a builder imposes; this base class is Theorem 1 with W, Y decision variables.
+
+    Subclasses (:mod:`.theorem3`) override the three hooks.  ``extras`` is a dict the hooks may
+    fill with expressions to read after the solve (it becomes :attr:`Built.extras`).
+    """
+
+    label = "Theorem 1"
+    killing = True  # impose L_e W = 0 for the non-constant columns of E (W a decision)
+
+    def unknowns(self, prog: SOSProgram, comp: Composite, charts, W_states, W_degree: int,
+                 Y_states, Y_degree: int, cong: Congruence | None, extras: dict):
+        """(W, Y) as expressions of ``prog`` (in the coordinates of ``cong``)."""
+        return _metric_and_multiplier(prog, comp, charts, W_states, W_degree, Y_states,
+                                      Y_degree)
+
+    def metric_bounds(self, prog: SOSProgram, W: AffineExpr, margin: float,
+                      cong: Congruence | None, extras: dict) -> list[tuple[str, AffineExpr]]:
+        """(label, expression) pairs required PSD wherever W is: W ⪰ margin·I."""
+        floor = cong.W_floor(margin) if cong else margin * np.eye(W.shape[0])
+        return [("W >= margin I", W - floor)]
+
+    def matrix(self, A, B, C, D, E, W: AffineExpr, Wdot, Y, constants: Constants, q_basis,
+               symbols, schur: bool) -> tuple[AffineExpr, LMIInfo]:
+        """The matrix required ⪰ margin·I at every point (vertex, grid point, or SOS)."""
+        return theorem1_matrix(A, B, C, D, E, W, Wdot, Y, constants, q_basis, symbols,
+                               schur=schur)
+
+
+THEOREM1 = Form()
 
 
 @dataclass(eq=False)
@@ -43,6 +104,7 @@ class Built:
     meaning: dict[str, sp.Expr]
     details: dict = field(default_factory=dict)
     constant_lmis: list = field(default_factory=list)  # (label, M) free of indeterminates
+    extras: dict[str, AffineExpr] = field(default_factory=dict)  # filled by the Form's hooks
 
 
 def decision_constants(prog: SOSProgram, spec: ObjectiveSpec,
@@ -147,22 +209,26 @@ def _killing(prog, comp: Composite, pd: PolynomialData, W: AffineExpr, program_s
 
 def build_symbolic(comp: Composite, pd: PolynomialData, spec: ObjectiveSpec, W_states,
                    W_degree, Y_states, Y_degree, margin: float, vertices: dict,
-                   schur: bool, cong: Congruence | None = None) -> Built:
+                   schur: bool, cong: Congruence | None = None,
+                   form: Form | None = None) -> Built:
     """The sos / vertex program: one (matrix SOS or constant) LMI per vertex assignment,
-    in the coordinates of ``cong`` when given."""
+    in the coordinates of ``cong`` when given; ``form`` says what is imposed (Theorem 1)."""
+    t0 = time.perf_counter()
+    form = form or THEOREM1
     chart_syms = set(pd.chart_symbols(list(W_states) + list(Y_states)))
     symbols = [v for v in pd.indeterminates if v not in vertices]
-    prog = SOSProgram(symbols)
-    W, Y = _metric_and_multiplier(prog, comp, pd.charts, W_states, W_degree, Y_states, Y_degree)
+    prog = LoggedProgram(symbols)
+    extras: dict = {}
+    W, Y = form.unknowns(prog, comp, pd.charts, W_states, W_degree, Y_states, Y_degree, cong,
+                         extras)
     constants, scalars = decision_constants(prog, spec, cong.s ** 2 if cong else 1.0)
-    n = comp.n
-    W_m = W - (cong.W_floor(margin) if cong else margin * np.eye(n))
-    if W_states:
-        W_vars = [s.name for s in pd.chart_symbols(W_states)]
-        prog.add_sos_matrix(W_m, on=pd.set_on(W_vars), name="W >= margin I")
-    else:
-        prog.add_psd(W_m, name="W >= margin I")
-    n_killing = _killing(prog, comp, pd, W, symbols, cong)
+    W_vars = [s.name for s in pd.chart_symbols(W_states)]
+    for label, bound in form.metric_bounds(prog, W, margin, cong, extras):
+        if W_states:
+            prog.add_sos_matrix(bound, on=pd.set_on(W_vars), name=label)
+        else:
+            prog.add_psd(bound, name=label)
+    n_killing = _killing(prog, comp, pd, W, symbols, cong) if form.killing else 0
     keys = list(vertices)
     assignments = list(itertools.product(*(vertices[v][1] for v in keys))) or [()]
     info, kinds, grams, constant = None, [], [], []
@@ -175,8 +241,8 @@ def build_symbolic(comp: Composite, pd: PolynomialData, spec: ObjectiveSpec, W_s
                       for k in ("A", "B", "C", "E"))
         if cong is not None:
             A, B, C, E = cong.apply(A, B, C, E)
-        M, info = theorem1_matrix(A, B, C, comp.D, E, W, Wdot, Y, constants, comp.Q_basis(),
-                                  symbols, schur=schur)
+        M, info = form.matrix(A, B, C, comp.D, E, W, Wdot, Y, constants, comp.Q_basis(),
+                              symbols, schur)
         Mm = M - margin * np.eye(info.size)
         label = "M" + ("" if not sub else "[" + ", ".join(
             f"{v.name}={x:g}" for v, x in zip(keys, values)) + "]")
@@ -196,8 +262,13 @@ def build_symbolic(comp: Composite, pd: PolynomialData, spec: ObjectiveSpec, W_s
                "vertices": {v.name: [mode, list(vertices[v][1])] for v, (mode, _) in
                             ((v, vertices[v]) for v in keys)},
                "abstractions": pd.abstraction.describe(), "set": pd.describe()}
+    prog.label = f"{form.label} ({'sos' if 'sos' in kinds else 'vertex'})"
+    _log.info("built %s: %d LMI(s) of size %d (%s), Gram blocks %s, in %.2f s", prog.label,
+              len(assignments), info.size, ", ".join(sorted(set(kinds))),
+              sorted(set(grams)) or "none", time.perf_counter() - t0)
     return Built(prog, W, Y, scalars, [s.name for s in pd.chart_symbols(W_states)],
-                 [s.name for s in pd.chart_symbols(Y_states)], meaning, details, constant)
+                 [s.name for s in pd.chart_symbols(Y_states)], meaning, details, constant,
+                 extras)
 
 
 def _grid_axes(symbols, domain: Domain, grid) -> dict[sp.Symbol, np.ndarray]:
@@ -216,8 +287,12 @@ def _grid_axes(symbols, domain: Domain, grid) -> dict[sp.Symbol, np.ndarray]:
 
 def build_grid(comp: Composite, domain: Domain, spec: ObjectiveSpec, W_states, W_degree,
                Y_states, Y_degree, margin: float, grid, schur: bool,
-               cong: Congruence | None = None) -> Built:
-    """One constant LMI per grid point with the original functions: NOT a proof."""
+               cong: Congruence | None = None, form: Form | None = None) -> Built:
+    """One constant LMI per grid point with the original functions: NOT a proof.
+
+    Logs "grid point i/N" about every tenth of the points (the slow part of a fine grid)."""
+    t0 = time.perf_counter()
+    form = form or THEOREM1
     f_w = [comp.f[comp.x.index(s)] for s in W_states]
     exprs = list(comp.A) + list(comp.B) + list(comp.C) + list(comp.E) + f_w
     lift = lift_trig(exprs, domain, avoid={s.name for s in comp.x + comp.w})
@@ -225,10 +300,12 @@ def build_grid(comp: Composite, domain: Domain, spec: ObjectiveSpec, W_states, W
               for s in list(W_states) + list(Y_states)}
     chart_syms = [v for s in dict.fromkeys(list(W_states) + list(Y_states))
                   for v in charts[s].symbols]
-    prog = SOSProgram(chart_syms)
-    W, Y = _metric_and_multiplier(prog, comp, charts, W_states, W_degree, Y_states, Y_degree)
+    prog = LoggedProgram(chart_syms)
+    extras: dict = {}
+    W, Y = form.unknowns(prog, comp, charts, W_states, W_degree, Y_states, Y_degree, cong,
+                         extras)
     constants, scalars = decision_constants(prog, spec, cong.s ** 2 if cong else 1.0)
-    floor = cong.W_floor(margin) if cong else margin * np.eye(comp.n)
+    bounds = form.metric_bounds(prog, W, margin, cong, extras)
     used = set().union(*(e.free_symbols for e in exprs)) | set(W_states) | set(Y_states)
     axes = _grid_axes(used, domain, grid)
     total = int(np.prod([a.size for a in axes.values()])) if axes else 1
@@ -240,11 +317,16 @@ def build_grid(comp: Composite, domain: Domain, spec: ObjectiveSpec, W_states, W
     A, B, C, E = (vectorise(M, points, total) for M in (comp.A, comp.B, comp.C, comp.E))
     F = vectorise(sp.Matrix(len(f_w), 1, f_w), points, total) if f_w else None
     dW = {s: directional_derivative(W, {s: sp.Integer(1)}, charts) for s in W_states}
-    n = comp.n
     if not W_states:
-        prog.add_psd(W - floor, name="W >= margin I")
+        for label, bound in bounds:
+            prog.add_psd(bound, name=label)
     info = None
+    step = max(1, math.ceil(total / GRID_PROGRESS_STEPS))
+    _log.info("grid: %d point(s) over %s", total,
+              ", ".join(f"{v.name} ({a.size})" for v, a in axes.items()) or "no variable")
     for i in range(total):
+        if (i + 1) % step == 0 or i + 1 == total:
+            _log.info("grid point %d/%d", i + 1, total)
         vals = {}
         for s in chart_syms:
             base = next(st for st, ch in charts.items() if s in ch.symbols)
@@ -260,16 +342,21 @@ def build_grid(comp: Composite, domain: Domain, spec: ObjectiveSpec, W_states, W
                 term = evaluate_at(dW[s], vals) * float(F[i, k, 0])
                 Wdot = term if Wdot is None else Wdot + term
         if W_states:
-            prog.add_psd(Wi - floor, name=f"W >= margin I @ {i}")
+            for label, bound in bounds:
+                prog.add_psd(evaluate_at(bound, vals), name=f"{label} @ {i}")
         Ai, Bi, Ci, Ei = (as_polynomial(X[i]) if X.shape[2] else None for X in (A, B, C, E))
         if cong is not None:
             Ai, Bi, Ci, Ei = cong.apply(Ai, Bi, Ci, Ei)
-        M, info = theorem1_matrix(Ai, Bi, Ci, comp.D, Ei, Wi, Wdot, Yi, constants,
-                                  comp.Q_basis(), schur=schur)
+        M, info = form.matrix(Ai, Bi, Ci, comp.D, Ei, Wi, Wdot, Yi, constants, comp.Q_basis(),
+                              (), schur)
         prog.add_psd(M - margin * np.eye(info.size), name=f"M @ grid point {i}")
     meaning = {v.name: lift.substitution_back.get(v, v) for v in chart_syms}
     details = {"lmi_size": info.size, "full_size": info.full_size, "schur": info.schur,
                "n_lmis": total, "grid_points": {v.name: a.size for v, a in axes.items()},
                "indeterminates": [v.name for v in chart_syms]}
+    prog.label = f"{form.label} (grid)"
+    _log.info("built %s: %d LMI(s) of size %d in %.2f s", prog.label, total, info.size,
+              time.perf_counter() - t0)
     return Built(prog, W, Y, scalars, [s.name for v in W_states for s in charts[v].symbols],
-                 [s.name for v in Y_states for s in charts[v].symbols], meaning, details)
+                 [s.name for v in Y_states for s in charts[v].symbols], meaning, details,
+                 extras=extras)

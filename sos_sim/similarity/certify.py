@@ -7,10 +7,16 @@
 A result is "certified" only when the solver reports optimal, the program was a proof on the
 whole domain (sos or vertex), and the sampled re-check passes.  On failure the necessary
 condition of Theorem 2 is tested (with an SOS search) and the diagnosis says what to try.
+
+``route="theorem3"`` replaces the one program by the two stages of :mod:`.theorem3` (a
+contraction metric with rate λ, then the constants); the certificate is the same kind.
+Each stage is logged at INFO level on the "sos_sim" logger (the CLI shows these lines).
 """
 
 from __future__ import annotations
 
+import functools
+import logging
 import time
 
 import numpy as np
@@ -27,9 +33,11 @@ from .problem import polynomial_data
 from .lmi import Congruence
 from .result import NOT_A_PROOF, SimilarityResult
 from .strategy import coarse_grid, polynomial_matrix, solve_with_strategy
+from .theorem3 import route_rate, stage1_failure, two_stage
 
 METHODS = ("sos", "vertex", "grid", "auto")
 
+_log = logging.getLogger(__name__)
 
 
 def _states(names, comp, role: str) -> list[sp.Symbol]:
@@ -88,12 +96,16 @@ def _y_states(comp, Y_degree, Y_variables, notes) -> list[sp.Symbol]:
 
 
 def _suggestions(necessary: NecessaryResult | None, status: str, spec: ObjectiveSpec,
-                 W_degree: int, Y_degree: int, solver: str = "clarabel") -> str:
+                 W_degree: int, Y_degree: int, solver: str = "clarabel",
+                 route: str = "theorem1") -> str:
     tips = []
     if necessary is not None and necessary.fails:
         tips.append("give Σ1 a stabilising feedback (u1 = K x1 + v, which keeps the input "
                     "count) so that it contracts, or shrink the domain to a region where it does")
     else:
+        if route == "theorem3":
+            tips.append("route='theorem1' (stage 2 only scales the W, Y of stage 1; the direct "
+                        "program searches W, Y together with the constants), or another rate")
         if status == "solver_failed":
             tips.append("numerical trouble: " + _retry_hint(solver) + ", or rescale the states")
         tips.append(f"raise Y_degree (now {Y_degree}) or W_degree (now {W_degree})")
@@ -104,6 +116,22 @@ def _suggestions(necessary: NecessaryResult | None, status: str, spec: Objective
     return "What to try: " + "; ".join(tips) + "."
 
 
+def _logs_outcome(func):
+    """Log the status and the wall time of every return of ``func`` (one line per certify)."""
+
+    @functools.wraps(func)
+    def wrapper(*args, **kwargs):
+        t = time.perf_counter()
+        result = func(*args, **kwargs)
+        _log.info("done: %s (%s) in %.2f s", result.status,
+                  ", ".join(f"{k} = {v:.4g}" for k, v in result.constants.items()) or
+                  "no constants", time.perf_counter() - t)
+        return result
+
+    return wrapper
+
+
+@_logs_outcome
 def certify(sigma1: System, sigma2: System, domain: Domain | None = None, W_degree: int = 0,
             Y_degree: int = 0, Y_variables=None, method: str = "sos", minimize=None,
             fixed=None, embedding=None, margin: float = 1e-6, solver: str = "auto", *,
@@ -111,7 +139,8 @@ def certify(sigma1: System, sigma2: System, domain: Domain | None = None, W_degr
             schur: bool = True, precheck: bool = True, check_points: int = 2000,
             seed: int = 0, user_bounds=None, max_vertices: int = 64,
             conditioning="auto", search: str = "auto",
-            solve_options: dict | None = None) -> SimilarityResult:
+            solve_options: dict | None = None, route: str = "theorem1",
+            rate: float | None = None) -> SimilarityResult:
     """Search a certificate of Theorem 1 that Σ2 is (Te, γ, δ)-similar to Σ1 on ``domain``.
 
     Parameters
@@ -136,17 +165,26 @@ def certify(sigma1: System, sigma2: System, domain: Domain | None = None, W_degr
     search : how one optimised constant is found: "direct" (one program with it free),
         "bisection" (feasibility solves; M grows with the constant, so this is exact up to 5%),
         "auto" (bisection for programs with large Gram blocks).  See :mod:`.strategy`.
+    route, rate : "theorem1" (default: one program for W, Y and the constants) or "theorem3"
+        (Theorem 3's two stages: a contraction metric W ⪰ I, Y with X ⪰ 2·rate·W on the domain,
+        then the constants for that W, Y up to a scale, with the objective above; ``rate`` λ > 0
+        defaults to :data:`.theorem3.DEFAULT_RATE`).  See :mod:`.theorem3`.
     """
     t0 = time.perf_counter()
     if method not in METHODS:
         raise MethodError(f"method must be one of {METHODS}, got {method!r}")
     if not (isinstance(margin, (int, float)) and np.isfinite(margin) and margin > 0):
         raise SimilarityError(f"margin must be a finite number > 0, got {margin!r}")
+    rate, rate_note = route_rate(route, rate)
     domain = domain if domain is not None else Domain()
+    spec = objective_spec(fixed, minimize, maximize)
+    _log.info("certify: route %s, method %s, %s, margin %g", route, method, spec.describe(),
+              margin)
     comp = composite(sigma1, sigma2, embedding)
     domain.check_names([s.name for s in comp.x + comp.w])
-    spec = objective_spec(fixed, minimize, maximize)
-    notes = list(spec.notes)
+    _log.info("composite: %d states (%d + %d), %d inputs and disturbances, %d driving "
+              "input(s)", comp.n, sigma1.n, sigma2.n, comp.nw, comp.qd)
+    notes = list(spec.notes) + ([rate_note] if rate_note else [])
     W_states = _killing_states(comp, W_degree, W_variables, notes)
     Y_states = _y_states(comp, Y_degree, Y_variables, notes)
     if comp.embedding_default and sigma1.n != sigma2.n:
@@ -156,14 +194,18 @@ def certify(sigma1: System, sigma2: System, domain: Domain | None = None, W_degr
                 timings=timings)
 
     if precheck:
+        t1 = time.perf_counter()
         nec = check_necessary(sigma1, domain, search=False)
+        _log.info("Theorem 2 precheck (%s): %s in %.2f s", nec.method, nec.verdict,
+                  time.perf_counter() - t1)
         if nec.fails:
             timings["total"] = time.perf_counter() - t0
             text = ("Refused before solving: Theorem 2's necessary condition fails. "
                     + nec.diagnosis + " " + _suggestions(nec, "infeasible", spec, W_degree,
                                                          Y_degree))
+            asked = {"route": route} | ({"theorem3": {"rate": rate}} if rate else {})
             return SimilarityResult("infeasible", method, {}, None, None, {}, diagnosis=text,
-                                    necessary=nec, **base)
+                                    necessary=nec, details=asked, **base)
 
     nonconstant = [i for i in range(comp.qd) if comp.E[:, i].free_symbols]
     t1 = time.perf_counter()
@@ -172,10 +214,10 @@ def certify(sigma1: System, sigma2: System, domain: Domain | None = None, W_degr
             raise MethodError("grid: Ed depends on the state; the Killing condition is then an "
                               "identity the grid cannot impose; use method='sos'")
 
-        def make(sp_, cong, coarse=False):
+        def make(sp_, cong, coarse=False, form=None):
             g = coarse_grid(grid) if coarse else grid
             return build_grid(comp, domain, sp_, W_states, W_degree, Y_states, Y_degree, margin,
-                              g, schur, cong)
+                              g, schur, cong, form)
     else:
         mats = {"A": comp.A, "B": comp.B, "C": comp.C, "E": comp.E}
         for i in nonconstant:
@@ -183,6 +225,9 @@ def certify(sigma1: System, sigma2: System, domain: Domain | None = None, W_degr
         pd = polynomial_data(mats, comp.f, comp.x, W_states, list(W_states) + list(Y_states),
                              domain, order=list(comp.x) + list(comp.w), user_bounds=user_bounds)
         notes += pd.notes
+        _log.info("polynomial data: %d indeterminate(s) %s, %d abstraction(s), in %.2f s",
+                  len(pd.indeterminates), [v.name for v in pd.indeterminates],
+                  len(pd.abstraction.parameters), time.perf_counter() - t1)
         excluded = set(pd.chart_symbols(list(W_states) + list(Y_states)))
         for k, m in pd.matrices.items():
             if k == "E" or k.startswith("J"):
@@ -198,15 +243,23 @@ def certify(sigma1: System, sigma2: System, domain: Domain | None = None, W_degr
             notes.append(f"method 'auto' chose {method!r}")
         griddable = not nonconstant and _griddable(comp, domain, W_states, Y_states)
 
-        def make(sp_, cong, coarse=False):
+        def make(sp_, cong, coarse=False, form=None):
             if coarse and griddable:
                 return build_grid(comp, domain, sp_, W_states, W_degree, Y_states, Y_degree,
-                                  margin, 3, schur, cong)
+                                  margin, 3, schur, cong, form)
             return build_symbolic(comp, pd, sp_, W_states, W_degree, Y_states, Y_degree, margin,
-                                  modes, schur, cong)
+                                  modes, schur, cong, form)
     timings["setup"] = time.perf_counter() - t1
-    built, res, cong, used, log = solve_with_strategy(make, spec, conditioning, search, solver,
-                                                      solve_options or {}, comp, domain)
+    if route == "theorem3":
+        out = two_stage(make, spec, rate, conditioning, search, solver, solve_options or {},
+                        comp, domain, notes, timings)
+        if out.failed:
+            return stage1_failure(out, sigma1, domain, method, W_degree, base, t0)
+        built, res, cong, used, log = out.stage2
+    else:
+        built, res, cong, used, log = solve_with_strategy(make, spec, conditioning, search,
+                                                          solver, solve_options or {}, comp,
+                                                          domain)
     timings["build"] = log.pop("build")
     timings["solve"] = log.pop("solve")
     if "solver_choice" in log:
@@ -253,18 +306,23 @@ def _finish(res, built: Built, cong: Congruence | None, method, spec, used, sigm
     if res.reports:
         details["max_relative_residual"] = max(r.relative_residual for r in res.reports)
         details["max_residual"] = max(r.residual for r in res.reports)
+    route = details.get("route", "theorem1")
     if not res.solved:
         status = "infeasible" if res.status in ("infeasible", "infeasible_inaccurate") \
             else "solver_failed"
+        _log.info("the program ended %s: Theorem 2 by an SOS search, for the diagnosis",
+                  res.status)
         t2 = time.perf_counter()
         nec = check_necessary(sigma1, domain, W_degree=W_degree, solver=solver)
         timings["necessary"] = time.perf_counter() - t2
         timings["total"] = time.perf_counter() - t0
-        text = (f"The Theorem 1 program ({method}, {details.get('n_lmis')} LMI(s) of size "
-                f"{details.get('lmi_size')}, {spec.describe()}) ended {res.status} "
+        stage = ("Stage 2 of the Theorem 3 route (W, Y fixed from stage 1 up to a scale): "
+                 if route == "theorem3" else "")
+        text = (f"{stage}The Theorem 1 program ({method}, {details.get('n_lmis')} LMI(s) of "
+                f"size {details.get('lmi_size')}, {spec.describe()}) ended {res.status} "
                 f"({res.solver}: {res.solver_status}). Theorem 2 (necessary condition): "
                 f"{nec.verdict}: {nec.diagnosis} "
-                + _suggestions(nec, status, spec, W_degree, Y_degree, solver))
+                + _suggestions(nec, status, spec, W_degree, Y_degree, solver, route))
         return SimilarityResult(status, method, {}, None, None, {}, diagnosis=text,
                                 necessary=nec, sos=res, details=details, **base)
     constants = dict(used.fixed)
@@ -297,10 +355,13 @@ def _finish(res, built: Built, cong: Congruence | None, method, spec, used, sigm
     check = None
     if check_points:
         t2 = time.perf_counter()
+        _log.info("sampled check at %d points with the original functions", check_points)
         check = sampled_check(base["composite"], domain, W, Y, built.meaning, constants,
                               n=check_points, seed=seed)
         timings["check"] = time.perf_counter() - t2
         notes += check.notes
+        _log.info("sampled check: %s in %.2f s", "passed" if check.passed else "FAILED",
+                  timings["check"])
     timings["total"] = time.perf_counter() - t0
     rr = details.get("max_residual", 0.0)
     if method != "grid" and rr > 0.1 * base["margin"]:

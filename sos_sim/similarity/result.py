@@ -6,6 +6,8 @@
                   "infeasible"     the program (or Theorem 2, before solving) says no certificate
                   "solver_failed"  the solver gave no usable answer, or its answer failed the
                                    sampled re-check
+    route         "theorem1" (one program) or "theorem3" (contraction metric, then constants;
+                  ``details["theorem3"]`` holds the rate, stage 1's record and the scale t)
 """
 
 from __future__ import annotations
@@ -56,8 +58,16 @@ class SimilarityResult:
     def is_proof(self) -> bool:
         return self.certified and self.method in ("sos", "vertex")
 
+    @property
+    def route(self) -> str:
+        """How W, Y were found: "theorem1" (with the constants) or "theorem3" (two stages)."""
+        return self.details.get("route", "theorem1")
+
     def summary(self) -> str:
-        lines = [f"status: {self.status} (method {self.method})"]
+        route = ""
+        if self.route == "theorem3":
+            route = f", route theorem3 with rate {self.details['theorem3']['rate']:g}"
+        lines = [f"status: {self.status} (method {self.method}{route})"]
         if self.method == "grid":
             lines.append(NOT_A_PROOF)
         if self.constants:
@@ -104,6 +114,8 @@ class SimilarityResult:
         for key in ("schur", "vertices", "grid_points", "lmi_size", "abstractions"):
             if key in self.details:
                 method[key] = self.details[key]
+        if self.route == "theorem3":
+            method.update(route="theorem3", rate=self.details["theorem3"]["rate"])
         out = {"format": "sos-sim/similarity-certificate", "version": 1,
                "problem": self.composite.to_dict(self.domain), "constants": dict(self.constants),
                "W": polynomial_json(self.W, self.variables),

@@ -14,6 +14,7 @@
 
 from __future__ import annotations
 
+import logging
 import math
 import time
 
@@ -31,6 +32,7 @@ RELAX_FACTORS = (10.0, 100.0)
 PRELIMINARY_GRAM = 30
 PRELIMINARY_ROWS = 600
 SEARCH_FLOOR = 1e-9
+_log = logging.getLogger(__name__)
 SCS_BLOCK = 48  # solver="auto": constant LMIs larger than this go to SCS (BENCHMARKS.md)
 
 
@@ -108,6 +110,7 @@ def _solve(make, spec: ObjectiveSpec, conditioning, solver: str, opts: dict, com
         t = time.perf_counter()
         built = built if built is not None else make(sp_, cong, coarse)
         log["build"] += time.perf_counter() - t
+        _log.info("attempt: %s", label)
         res = built.program.solve(solver, fallback=fallback, **opts)
         log["solve"] += sum(res.timings.values())
         log["attempts"].append(f"{label}: {res.status} ({res.solver}: {res.solver_status}, "
@@ -196,6 +199,7 @@ def bisect(make, spec: ObjectiveSpec, conditioning, solver: str, opts: dict, com
         log["build"] += sub["build"]
         log["solve"] += sub["solve"]
         steps.append({"value": c, "status": res.status, "attempts": sub["attempts"]})
+        _log.info("bisection on %s: %g -> %s", log["parameter"], c, res.status)
         last = (built, res, cong, sp_)
         if res.solved:
             best = last
@@ -254,6 +258,7 @@ def solve_with_strategy(make, spec: ObjectiveSpec, conditioning, search: str, so
             target = make(spec, conditioning if isinstance(conditioning, Congruence) else None)
             built_seconds += time.perf_counter() - t
         solver, why = choose_solver(target)
+        _log.info("solver 'auto': %s", why)
         chosen = {"solver": solver, "reason": why}
     if search == "bisection":
         if _single_constant(spec) is None:

@@ -49,6 +49,8 @@ def _vector_fn(exprs: list[sp.Expr], symbols: list[sp.Symbol]) -> Callable[..., 
             shape = np.broadcast_shapes(*(np.shape(v) for v in values)) if values else ()
             return np.zeros((0, *shape))
         out = func(*values)
+        if all(np.ndim(v) == 0 for v in values):    # the ODE right-hand side: no broadcasting
+            return np.array(out, dtype=float)
         shape = np.broadcast_shapes(*(np.shape(v) for v in out), *(np.shape(v) for v in values))
         return np.array([np.broadcast_to(np.asarray(v, dtype=float), shape) for v in out])
     return call
@@ -100,12 +102,14 @@ def simulate(certificate: Mapping[str, Any] | str | Path, t_final: float,
              u1: Signal = 0.0, u2: Signal = 0.0, d1: Signal = 0.0, d2: Signal = 0.0,
              x1_0: Any = None, x2_0: Any = None, use_driving: bool = True,
              rtol: float = 1e-7, atol: float = 1e-9, n_samples: int = 201,
-             method: str = "RK45", max_step: float = np.inf,
+             method: str = "LSODA", max_step: float = np.inf,
              geodesic_degree: int = 10) -> SimulationResult:
     """Simulate Σ1 and Σ2 (with ud when ``use_driving``) and evaluate Definition 3 along the run.
 
     Signals (u1, u2, d1, d2) are callables of t, constants (scalars broadcast) or expression
-    texts in ``t``.  Defaults: x1_0 = 0, x2_0 = P x1_0 (start on the target).  Warns
+    texts in ``t``.  Defaults: x1_0 = 0, x2_0 = P x1_0 (start on the target).  ``method``:
+    LSODA by default, because certified closed loops are stiff (the stored PVTOL gains reach
+    2e5; on 20 s of it RK45 took about 50 times LSODA's right-hand-side calls).  Warns
     :class:`DomainWarning` (and records it in ``result.warnings``) when a sample leaves the box.
     """
     cert = load_certificate(certificate)
@@ -159,7 +163,8 @@ def simulate(certificate: Mapping[str, Any] | str | Path, t_final: float,
     for key, system in (("d1", s1), ("d2", s2)):
         values.update({s.name: col for s, col in zip(system.disturbances, inputs[key].T)})
     tangent = np.vstack([np.eye(n1), P])             # the target manifold {(x1, P x1)}
-    K = metric.K(np.hstack([X1, X2]))
+    X = np.hstack([X1, X2])
+    K = metric.K(X[:1] if law.constant else X)       # constant W and Y: one solve is enough
     K_norm = np.linalg.norm(K, axis=(-2, -1))
     K_tangent = np.linalg.norm(K @ tangent, axis=(-2, -1)) / np.where(K_norm > 0, K_norm, 1.0)
     inside = _check_domain(Domain.from_dict(problem.get("domain") or {}), values, t, messages)

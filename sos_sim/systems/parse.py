@@ -188,6 +188,10 @@ class _Builder:
             size = sp.Abs(result).evalf(15)
             if size.is_finite is not True or size > 2.0 ** 1023:
                 raise self.refuse(node, f"the power {self._seg(node)} (outside double range)")
+        if isinstance(result, sp.Pow) and result.exp.is_Number and abs(result.exp) > MAX_EXPONENT:
+            # nested powers such as (x**8)**16 combine into one exponent above the limit
+            raise ExpressionError(EXPR_EXPONENT.format(
+                text=_short(self.text), piece=repr(self._seg(node)), limit=MAX_EXPONENT))
         return result
 
     def _call(self, node: ast.Call, depth: int) -> sp.Expr:

@@ -289,3 +289,23 @@ def test_bisection_for_eta(systems):
     assert bis.status == "certified" and bis.details["bisection"]["parameter"] == "rho = 1/eta"
     assert bis.constants["eta"] <= direct.constants["eta"] * (1 + 1e-3)
     assert bis.constants["eta"] >= direct.constants["eta"] / 1.06
+
+
+def test_progress_is_logged_on_the_sos_sim_logger(systems, caplog):
+    """INFO lines on "sos_sim.*": the stages, each solve with its seconds, and a fine grid about
+    every tenth of its points (not every point)."""
+    import logging
+
+    with caplog.at_level(logging.INFO, logger="sos_sim"):
+        r = certify(systems.cubic(), systems.driven(), BOX, method="grid", grid=41,
+                    check_points=100)
+    assert r.status == "grid_feasible"
+    records = [rec for rec in caplog.records if rec.name.startswith("sos_sim.")]
+    assert all(rec.levelno == logging.INFO for rec in records)
+    text = [rec.getMessage() for rec in records]
+    points = [t for t in text if t.startswith("grid point ")]
+    assert 5 <= len(points) <= 11 and points[-1] == "grid point 41/41", points
+    assert any(t.startswith("Theorem 2 precheck") for t in text)
+    assert any(t.startswith("solve Theorem 1 (grid) with ") for t in text)
+    assert any(t.startswith("solve Theorem 1 (grid): optimal") and t.endswith(" s") for t in text)
+    assert text[-1].startswith("done: grid_feasible")

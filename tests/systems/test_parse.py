@@ -176,6 +176,13 @@ def _node(children):
     return unary | binary | power
 
 
+def test_nested_powers_cannot_pass_the_exponent_limit():
+    """((y**4)**4)**6 is y**96: refused like y**96 itself (found by the round-trip test)."""
+    with pytest.raises(ExpressionError, match="exponent"):
+        parse_expression("((y**4)**4)**6", SYM)
+    assert parse_expression("(y**4)**4", SYM) == parse_expression("y**16", SYM)
+
+
 @settings(max_examples=60, deadline=None)
 @given(st.recursive(_leaf, _node, max_leaves=8))
 def test_round_trip_random(text):
