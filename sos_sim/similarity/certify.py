@@ -164,7 +164,8 @@ def certify(sigma1: System, sigma2: System, domain: Domain | None = None, W_degr
         :func:`.strategy.choose_solver`), or any solver name the SOS engine accepts.
     search : how one optimised constant is found: "direct" (one program with it free),
         "bisection" (feasibility solves; M grows with the constant, so this is exact up to 5%),
-        "auto" (bisection for programs with large Gram blocks).  See :mod:`.strategy`.
+        "auto" (direct; for programs with large Gram blocks, bisection when the direct solve
+        ends neither optimal nor infeasible).  See :mod:`.strategy`.
     route, rate : "theorem1" (default: one program for W, Y and the constants) or "theorem3"
         (Theorem 3's two stages: a contraction metric W ⪰ I, Y with X ⪰ 2·rate·W on the domain,
         then the constants for that W, Y up to a scale, with the objective above; ``rate`` λ > 0

@@ -6,6 +6,8 @@
                           every variable is boxed) gives W₀, ρ₀, and the target is solved in
                           coordinates W = T W̃ Tᵀ, T = W₀^½, ud scaled by s = ρ₀^-½
                           (a congruence of M, so nothing changes mathematically)
+    search "auto"         one direct program; for a large one (see _is_big) that ends neither
+                          optimal nor infeasible, the bisection below
     search "bisection"    minimise one constant c (γ, δ, μ, or ρ = 1/η to maximise η) by
                           feasibility solves: M grows with c, so {c feasible} is an interval
                           [c*, ∞) and bisection on log c is exact up to its tolerance; each
@@ -250,7 +252,7 @@ def solve_with_strategy(make, spec: ObjectiveSpec, conditioning, search: str, so
             target = make(spec, None)
             built_seconds = time.perf_counter() - t
             if _is_big(target):
-                search = "bisection"
+                search = "direct, then bisection"
     chosen = None
     if solver == "auto":
         if target is None:
@@ -260,6 +262,23 @@ def solve_with_strategy(make, spec: ObjectiveSpec, conditioning, search: str, so
         solver, why = choose_solver(target)
         _log.info("solver 'auto': %s", why)
         chosen = {"solver": solver, "reason": why}
+    if search == "direct, then bisection":
+        built, res, cong, log = _solve(make, spec, conditioning, solver, opts, comp, domain,
+                                       target=target, last_resort=False)
+        if res.solved or res.status == "infeasible":
+            log["build"] += built_seconds
+            if chosen:
+                log["solver_choice"] = chosen
+            return built, res, cong, spec, log
+        _log.info("direct solve ended %s: bisection on the constant", res.status)
+        first_attempts = log["attempts"]
+        out = bisect(make, spec, conditioning, solver, opts, comp, domain)
+        out[4]["direct_first"] = first_attempts
+        out[4]["build"] += log["build"] + built_seconds
+        out[4]["solve"] += log["solve"]
+        if chosen:
+            out[4]["solver_choice"] = chosen
+        return out
     if search == "bisection":
         if _single_constant(spec) is None:
             raise ValueError("search='bisection' needs one optimised constant (minimize='gamma', "
