@@ -15,6 +15,8 @@ With --verify the independent verifier (sos_sim.verify, default sampling) is tim
     python scripts/bench_similarity.py                       # rc 10 25 50 100 200, pvtol, mg
     python scripts/bench_similarity.py --rc 50 --solver clarabel
     python scripts/bench_similarity.py --cases pvtol --repeat 3
+    python scripts/bench_similarity.py --rc 100 --cases rc --set minimize='"delta"' \
+        --set fixed='{"gamma": 1, "mu": 1, "eta": 0.1}'      # override certify options (JSON)
 """
 
 from __future__ import annotations
@@ -45,7 +47,8 @@ def _spec(case: str, arg: int | None):
     return load_spec(EXAMPLES[case])
 
 
-def run_one(case: str, arg: int | None, solver: str | None, verify: bool) -> dict:
+def run_one(case: str, arg: int | None, solver: str | None, verify: bool,
+            overrides: dict | None = None) -> dict:
     """Certify one case in this process and return its measurements."""
     t0 = time.perf_counter()
     from sos_sim import certify
@@ -54,6 +57,7 @@ def run_one(case: str, arg: int | None, solver: str | None, verify: bool) -> dic
     options = dict(spec.options)
     if solver:
         options["solver"] = solver
+    options.update(overrides or {})
     t1 = time.perf_counter()
     result = certify(spec.sigma1, spec.sigma2, spec.domain, **options)
     t2 = time.perf_counter()
@@ -76,8 +80,9 @@ def run_one(case: str, arg: int | None, solver: str | None, verify: bool) -> dic
     return out
 
 
-def _child(case: str, arg: int | None, solver: str | None, verify: bool, timeout: float) -> dict:
-    cmd = [sys.executable, __file__, "--one", case]
+def _child(case: str, arg: int | None, solver: str | None, verify: bool, timeout: float,
+           sets: list[str]) -> dict:
+    cmd = [sys.executable, __file__, "--one", case] + [f"--set={s}" for s in sets]
     if arg is not None:
         cmd += ["--n", str(arg)]
     if solver:
@@ -126,17 +131,23 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=1, help="runs per case (each in a new process)")
     ap.add_argument("--timeout", type=float, default=1800.0, help="seconds per case")
     ap.add_argument("--json", action="store_true", help="print the rows as JSON")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=JSON",
+                    help="override one certify option, e.g. minimize='\"delta\"'")
     ap.add_argument("--one", help=argparse.SUPPRESS)
     ap.add_argument("--n", type=int, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.one:
-        print(json.dumps(run_one(args.one, args.n, args.solver, args.verify)))
+        overrides = {}
+        for item in args.set:
+            key, _, value = item.partition("=")
+            overrides[key] = json.loads(value)
+        print(json.dumps(run_one(args.one, args.n, args.solver, args.verify, overrides)))
         return
     jobs = [(c, n) for c in args.cases for n in (args.rc if c == "rc" else [None])]
     rows = []
     for case, n in jobs:
         for _ in range(args.repeat):
-            row = _child(case, n, args.solver, args.verify, args.timeout)
+            row = _child(case, n, args.solver, args.verify, args.timeout, args.set)
             rows.append(row)
             print(json.dumps(row), file=sys.stderr, flush=True)
     print(json.dumps(rows, indent=1) if args.json else table(rows))
