@@ -1,4 +1,4 @@
-"""The ``sos-sim`` command line: certify, verify, check, inspect, simulate.
+"""The ``sos-sim`` command line: certify, verify, check, inspect, simulate, sweep.
 
 Exit codes: 0 success (certified, all passed, condition holds), 1 a negative answer (not
 certified, a certificate failed, the necessary condition fails), 2 an input that cannot be used.
@@ -25,6 +25,7 @@ EXAMPLES = """examples:
   sos-sim check examples/moore_greitzer.toml           # Theorem 2 on sigma1, with a diagnosis
   sos-sim certify examples/moore_greitzer_stabilised.toml -o cert.json
   sos-sim verify certificates/*.json                    # exit 1 if any fails
+  sos-sim sweep examples/moore_greitzer_stabilised.toml --eta 1e-3:1:7 -o sweep/ --jobs 2
   sos-sim inspect cert.json
   sos-sim simulate cert.json --t-final 10 --plot run.png
 """
@@ -157,28 +158,42 @@ def cmd_certify(args) -> int:
     return 0
 
 
+@contextlib.contextmanager
+def _executor(args):
+    """The dask executor of ``--dask ADDRESS`` (None without it: local processes)."""
+    if not getattr(args, "dask", None):
+        yield None
+        return
+    from .family import FamilyError, dask_executor
+
+    with contextlib.ExitStack() as stack:
+        try:
+            executor = stack.enter_context(dask_executor(args.dask))
+        except FamilyError as exc:
+            raise InputError(str(exc)) from None
+        except OSError as exc:
+            raise InputError(f"--dask {args.dask}: cannot reach the scheduler ({exc})") from None
+        yield executor
+
+
 def cmd_verify(args) -> int:
-    from .certificate import CertificateError
-    from .verify import VerificationError, VerifyOptions, verify_certificate
+    from .family import verify_many
+    from .verify import VerifyOptions
 
     extra = {"samples": args.samples} if args.samples else {}
     if args.default_bound is not None:
         extra["default_bound"] = args.default_bound
     options = VerifyOptions(seed=args.seed, **extra)
+    if args.jobs < 1:
+        raise InputError(f"--jobs must be >= 1, got {args.jobs}")
     rows, worst = [], 0
-    for path in args.certificates:
-        try:
-            report = verify_certificate(path, options)
-        except (CertificateError, VerificationError, OSError) as exc:
-            rows.append({"certificate": path, "status": "unreadable", "error": str(exc)})
+    with _executor(args) as executor:
+        for row in verify_many(args.certificates, options, jobs=args.jobs, executor=executor):
+            line = row.pop("line")
+            rows.append(row)
             if not args.json:
-                print(f"ERROR {path}: {exc}")
-            worst = max(worst, 2)
-            continue
-        rows.append({"certificate": path, "status": "pass" if report.passed else "fail", **report.to_dict()})
-        if not args.json:
-            print(f"{path}: {report.summary()}")
-        worst = max(worst, 0 if report.passed else 1)
+                print(line, flush=args.jobs > 1 or executor is not None)
+            worst = max(worst, {"pass": 0, "fail": 1, "unreadable": 2}[row["status"]])
     counts = {s: sum(r["status"] == s for r in rows) for s in ("pass", "fail", "unreadable")}
     summary = f"{counts['pass']} passed, {counts['fail']} failed, {counts['unreadable']} unreadable"
     if args.json:
@@ -186,6 +201,95 @@ def cmd_verify(args) -> int:
     else:
         print(summary)
     return worst
+
+
+def parse_range(option: str, text: str, log: bool = False) -> tuple[str, list[float]]:
+    """``NAME=lo:hi:count`` (``--param``) or ``lo:hi:count`` (``--eta``, log-spaced) -> values.
+
+    Raises InputError naming the option and the expected form."""
+    import numpy as np
+
+    form = "lo:hi:count" if option == "--eta" else "NAME=lo:hi:count"
+    name = "eta"
+    body = text
+    if option != "--eta":
+        name, sep, body = text.partition("=")
+        name = name.strip()
+        if not sep or not name.isidentifier():
+            raise InputError(f"{option} {text!r}: expected {form} (e.g. m=0.4:0.6:11)")
+    parts = body.split(":")
+    try:
+        if len(parts) != 3:
+            raise ValueError
+        lo, hi, count = float(parts[0]), float(parts[1]), int(parts[2])
+    except ValueError:
+        raise InputError(f"{option} {text!r}: expected {form} with numbers lo, hi and an "
+                         "integer count >= 1 (e.g. " + ("1e-3:1:7" if option == "--eta" else "m=0.4:0.6:11") + ")") from None
+    if count < 1 or not (np.isfinite(lo) and np.isfinite(hi)):
+        raise InputError(f"{option} {text!r}: expected {form} with finite lo, hi and count >= 1")
+    if count > 1 and lo == hi:
+        raise InputError(f"{option} {text!r}: lo = hi with count {count} repeats one value")
+    if log:
+        if lo <= 0 or hi <= 0:
+            raise InputError(f"{option} {text!r}: log-spaced values need lo > 0 and hi > 0")
+        values = np.geomspace(lo, hi, count) if count > 1 else np.array([lo])
+    else:
+        values = np.linspace(lo, hi, count) if count > 1 else np.array([lo])
+    return name, [float(v) for v in values]
+
+
+def cmd_sweep(args) -> int:
+    from .family import FamilyError, certify_family, plot_family
+    from .spec import SpecError
+
+    params: dict[str, list[float]] = {}
+    for text in args.param or []:
+        name, values = parse_range("--param", text)
+        if name in params:
+            raise InputError(f"--param {text!r}: {name!r} is swept twice")
+        params[name] = values
+    if args.eta is not None:
+        if "eta" in params:
+            raise InputError("--eta and --param eta=...: give eta once")
+        params["eta"] = parse_range("--eta", args.eta, log=True)[1]
+    if not params:
+        raise InputError("nothing to sweep: give --param NAME=lo:hi:count and/or --eta lo:hi:count")
+    if args.jobs < 1:
+        raise InputError(f"--jobs must be >= 1, got {args.jobs}")
+    failures = 0
+
+    def show(row, done, total):
+        nonlocal failures
+        failures += row["status"] != "certified"
+        if args.quiet:
+            return
+        point = ", ".join(f"{k} = {row[k]:g}" for k in params)
+        extra = " (reused)" if row.get("reused") else ""
+        print(f"[{done}/{total}] {point}: {row['status']}{extra}, {failures} failed so far",
+              file=sys.stderr, flush=True)
+
+    try:
+        with _executor(args) as executor:
+            rows = certify_family(args.spec, params, args.output, jobs=args.jobs,
+                                  executor=executor, progress=show)
+    except (FamilyError, SpecError) as exc:
+        raise InputError(str(exc)) from None
+    except OSError as exc:
+        raise InputError(f"cannot write into {args.output}: {exc}") from None
+    plot = None
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        pass
+    else:
+        plot = os.path.join(args.output, "tradeoff.png")
+        plot_family(rows, list(params), plot)
+    ok = sum(r["status"] == "certified" for r in rows)
+    payload = {"spec": args.spec, "directory": args.output, "points": rows,
+               "certified": ok, "total": len(rows), "plot": plot}
+    _emit(args, payload, f"{ok} of {len(rows)} points certified; summary: "
+          f"{os.path.join(args.output, 'summary.csv')}" + (f"; plot: {plot}" if plot else ""))
+    return 0 if ok == len(rows) else 1
 
 
 def cmd_check(args) -> int:
@@ -297,7 +401,27 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--default-bound", type=float,
                    help="sample names the domain leaves unbounded in [-B, B] (otherwise refused)")
+    p.add_argument("--jobs", type=int, default=1, help="worker processes (default 1); the "
+                   "lines still come in input order")
+    p.add_argument("--dask", metavar="ADDRESS", help="run on the dask scheduler at ADDRESS "
+                   "(e.g. tcp://host:8786; needs the dask extra; --jobs is then ignored)")
     p.set_defaults(func=cmd_verify)
+
+    p = sub.add_parser("sweep", help="certify a spec over a grid of parameter values")
+    p.add_argument("spec")
+    p.add_argument("--param", action="append", metavar="NAME=lo:hi:count",
+                   help="a parameter of [sigma1]/[sigma2] on count evenly spaced values "
+                   "(repeatable; the grid is the cartesian product)")
+    p.add_argument("--eta", metavar="lo:hi:count", help="eta on count log-spaced values "
+                   "(replaces fixed.eta of [certify])")
+    p.add_argument("-o", "--output", required=True, metavar="DIR",
+                   help="directory for the certificates, summary.csv, summary.json "
+                   "(and tradeoff.png with the plot extra); a rerun reuses what verifies")
+    p.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
+    p.add_argument("--dask", metavar="ADDRESS", help="run the points on the dask scheduler at "
+                   "ADDRESS (e.g. tcp://host:8786; needs the dask extra; --jobs is then ignored)")
+    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    p.set_defaults(func=cmd_sweep)
 
     p = sub.add_parser("check", help="the necessary condition (Theorem 2) on sigma1")
     p.add_argument("spec")
