@@ -216,9 +216,10 @@ def _screened_minimum(N: np.ndarray, best: float) -> tuple[float, int] | None:
 def sampled_check(comp: Composite, domain: Domain, W: PolynomialMatrix,
                   Y: PolynomialMatrix | None, meaning: Mapping[str, sp.Expr],
                   constants: Mapping[str, float], n: int = 2000, seed: int = 0,
-                  tolerance: float = 1e-7) -> SampleCheck:
+                  tolerance: float = 1e-9) -> SampleCheck:
     """Evaluate M at ``n`` random domain points; passed when the smallest eigenvalue of the
-    diagonally normalised D^{-1/2} M D^{-1/2} (unit diagonal) is >= -tolerance."""
+    diagonally normalised D^{-1/2} M D^{-1/2} (unit diagonal) is >= -tolerance (1e-9: the
+    independent verifier's rel_tol, so that certify never calls certified what it rejects)."""
     symbols = set()
     for e in list(comp.A) + list(comp.B) + list(comp.C) + list(comp.E) + list(comp.f):
         symbols |= e.free_symbols
