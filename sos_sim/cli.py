@@ -196,10 +196,30 @@ def cmd_verify(args) -> int:
             worst = max(worst, {"pass": 0, "fail": 1, "unreadable": 2}[row["status"]])
     counts = {s: sum(r["status"] == s for r in rows) for s in ("pass", "fail", "unreadable")}
     summary = f"{counts['pass']} passed, {counts['fail']} failed, {counts['unreadable']} unreadable"
+    if args.exact:
+        worst = max(worst, _verify_exact(args, rows))
+        proved = sum(bool(r.get("exact", {}).get("proved")) for r in rows)
+        summary += f"; exact: {proved} proved, {len(rows) - proved} not proved"
     if args.json:
         print(json.dumps({"certificates": rows, "summary": counts}, indent=1, allow_nan=False, default=str))
     else:
         print(summary)
+    return worst
+
+
+def _verify_exact(args, rows: list[dict]) -> int:
+    """The exact re-check of every readable certificate (``verify --exact``); 1 if any fails."""
+    from .exact import check_exact
+
+    worst = 0
+    for row in rows:
+        if row["status"] == "unreadable":
+            continue
+        report = check_exact(row["certificate"], bits=args.bits)
+        row["exact"] = report.to_dict()
+        if not args.json:
+            print(report.summary(), flush=True)
+        worst = max(worst, 0 if report.proved else 1)
     return worst
 
 
@@ -405,6 +425,11 @@ def build_parser() -> argparse.ArgumentParser:
                    "lines still come in input order")
     p.add_argument("--dask", metavar="ADDRESS", help="run on the dask scheduler at ADDRESS "
                    "(e.g. tcp://host:8786; needs the dask extra; --jobs is then ignored)")
+    p.add_argument("--exact", action="store_true", help="also prove each certificate in exact "
+                   "rational arithmetic from its stored SOS identity (sos_sim.exact); exit 1 "
+                   "unless every one is proved")
+    p.add_argument("--bits", type=int, default=40, help="--exact: round Gram matrices to "
+                   "2**-BITS of their largest entry before the projection (default 40)")
     p.set_defaults(func=cmd_verify)
 
     p = sub.add_parser("sweep", help="certify a spec over a grid of parameter values")

@@ -73,7 +73,8 @@ def test_small_rc_ladder_minimises_gamma_with_a_partial_schur_complement():
     from build_rc_ladder import spec_text
 
     spec = parse_spec(tomllib.loads(spec_text(10, 4)), where="rc ladder n=10")
-    result = _certify(spec, fixed={"delta": 1.0, "mu": 1.0, "eta": 0.1}, minimize="gamma")
+    result = _certify(spec, fixed={"delta": 1.0, "mu": 1.0, "eta": 0.1}, minimize="gamma",
+                      interior=0)  # the optimum's own program (the re-solve fixes γ)
     _assert_certified(result)
     d = result.details
     assert d["schur"] == "partial" and d["full_size"] == 14 + 1 + 4 + 2 + 10

@@ -30,6 +30,7 @@ from ..sos import AffineExpr, SOSProgram
 from ..systems import Composite, Domain, lift_trig
 from .check import vectorise
 from .errors import GRID_NEEDS_BOX, MethodError
+from .identity import IdentitySource, Imposed, abstraction_records, name_meanings
 from .lmi import (Congruence, Constants, LMIInfo, as_polynomial, directional_derivative,
                   evaluate_at, killing_residual, metric_derivative, theorem1_matrix)
 from .objective import ObjectiveSpec
@@ -105,6 +106,7 @@ class Built:
     details: dict = field(default_factory=dict)
     constant_lmis: list = field(default_factory=list)  # (label, M) free of indeterminates
     extras: dict[str, AffineExpr] = field(default_factory=dict)  # filled by the Form's hooks
+    identity: IdentitySource | None = None  # sos / vertex programs: what the SOS identity is of
 
 
 def decision_constants(prog: SOSProgram, spec: ObjectiveSpec,
@@ -223,15 +225,18 @@ def build_symbolic(comp: Composite, pd: PolynomialData, spec: ObjectiveSpec, W_s
                          extras)
     constants, scalars = decision_constants(prog, spec, cong.s ** 2 if cong else 1.0)
     W_vars = [s.name for s in pd.chart_symbols(W_states)]
+    metric = []
     for label, bound in form.metric_bounds(prog, W, margin, cong, extras):
         if W_states:
-            prog.add_sos_matrix(bound, on=pd.set_on(W_vars), name=label)
+            con = prog.add_sos_matrix(bound, on=pd.set_on(W_vars), name=label)
+            metric.append(Imposed(label, {}, con))
         else:
             prog.add_psd(bound, name=label)
+            metric.append(Imposed(label, {}))
     n_killing = _killing(prog, comp, pd, W, symbols, cong) if form.killing else 0
     keys = list(vertices)
     assignments = list(itertools.product(*(vertices[v][1] for v in keys))) or [()]
-    info, kinds, grams, constant = None, [], [], []
+    info, kinds, grams, constant, imposed = None, [], [], [], []
     for values in assignments:
         sub = dict(zip(keys, (sp.Float(x) for x in values)))
         mats = {k: (m.xreplace(sub) if sub else m) for k, m in pd.matrices.items()}
@@ -247,14 +252,17 @@ def build_symbolic(comp: Composite, pd: PolynomialData, spec: ObjectiveSpec, W_s
         label = "M" + ("" if not sub else "[" + ", ".join(
             f"{v.name}={x:g}" for v, x in zip(keys, values)) + "]")
         used = _used(Mm)
+        vertex = {v.name: float(x) for v, x in zip(keys, values)}
         if used:
             con = prog.add_sos_matrix(Mm, on=pd.set_on(used), name=label)
             kinds.append("sos")
             grams.append(con.gram.k)
+            imposed.append(Imposed(label, vertex, con))
         else:
             prog.add_psd(Mm, name=label)
             kinds.append("psd")
             constant.append((label, M))
+            imposed.append(Imposed(label, vertex))
     meaning = {v.name: pd.lift.substitution_back.get(v, v) for v in chart_syms}
     details = {"lmi_size": info.size, "full_size": info.full_size, "schur": info.schur,
                "n_lmis": len(assignments), "lmi_kinds": sorted(set(kinds)), "gram_sizes": grams,
@@ -266,9 +274,13 @@ def build_symbolic(comp: Composite, pd: PolynomialData, spec: ObjectiveSpec, W_s
     _log.info("built %s: %d LMI(s) of size %d (%s), Gram blocks %s, in %.2f s", prog.label,
               len(assignments), info.size, ", ".join(sorted(set(kinds))),
               sorted(set(grams)) or "none", time.perf_counter() - t0)
+    parameters = [p for p, _, _ in pd.abstraction.parameters if p in set(pd.indeterminates)]
+    source = IdentitySource(imposed, metric, info.eliminated, info.full_size,
+                            name_meanings(pd, list(symbols) + list(keys) + parameters),
+                            abstraction_records(pd, parameters))
     return Built(prog, W, Y, scalars, [s.name for s in pd.chart_symbols(W_states)],
                  [s.name for s in pd.chart_symbols(Y_states)], meaning, details, constant,
-                 extras)
+                 extras, source)
 
 
 def _grid_axes(symbols, domain: Domain, grid) -> dict[sp.Symbol, np.ndarray]:

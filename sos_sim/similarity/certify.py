@@ -27,6 +27,7 @@ from ..systems import Domain, System, composite, jacobian
 from .build import Built, build_grid, build_symbolic, vertex_modes
 from .check import sampled_check
 from .errors import KILLING_MOVED, NOT_A_STATE, KillingError, MethodError, SimilarityError
+from .identity import IdentityTooLarge, identity_record
 from .necessary import NecessaryResult, check_necessary
 from .objective import FLOOR, ObjectiveSpec, objective_spec
 from .problem import polynomial_data
@@ -140,7 +141,8 @@ def certify(sigma1: System, sigma2: System, domain: Domain | None = None, W_degr
             seed: int = 0, user_bounds=None, max_vertices: int = 64,
             conditioning="auto", search: str = "auto",
             solve_options: dict | None = None, route: str = "theorem1",
-            rate: float | None = None) -> SimilarityResult:
+            rate: float | None = None, store_identity: bool = True,
+            interior: float = 1e-3) -> SimilarityResult:
     """Search a certificate of Theorem 1 that Σ2 is (Te, γ, δ)-similar to Σ1 on ``domain``.
 
     Parameters
@@ -170,12 +172,24 @@ def certify(sigma1: System, sigma2: System, domain: Domain | None = None, W_degr
         (Theorem 3's two stages: a contraction metric W ⪰ I, Y with X ⪰ 2·rate·W on the domain,
         then the constants for that W, Y up to a scale, with the objective above; ``rate`` λ > 0
         defaults to :data:`.theorem3.DEFAULT_RATE`).  See :mod:`.theorem3`.
+    store_identity : on a "certified" sos / vertex result, record the SOS identity (bases, Gram
+        matrices, multipliers, congruence) for an exact re-check: the certificate's field
+        "sos_identity" (:mod:`.identity`); left out, with a note, beyond
+        :data:`.identity.MAX_NUMBERS` numbers.
+    interior : after an optimised sos / vertex solve (minimize or maximize), back the optimised
+        constants off by this relative amount (γ, δ, μ up, η down: M only grows) and re-solve
+        without an objective.  An optimum sits on the boundary of the feasible set, where Gram
+        matrices are singular and an exact re-check by rounding fails; the re-solve gives an
+        interior point at constants worse by this fraction.  0 keeps the optimum.  (Route
+        theorem1 only.)
     """
     t0 = time.perf_counter()
     if method not in METHODS:
         raise MethodError(f"method must be one of {METHODS}, got {method!r}")
     if not (isinstance(margin, (int, float)) and np.isfinite(margin) and margin > 0):
         raise SimilarityError(f"margin must be a finite number > 0, got {margin!r}")
+    if not (isinstance(interior, (int, float)) and 0 <= interior < 1):
+        raise SimilarityError(f"interior must be a number in [0, 1), got {interior!r}")
     rate, rate_note = route_rate(route, rate)
     domain = domain if domain is not None else Domain()
     spec = objective_spec(fixed, minimize, maximize)
@@ -263,6 +277,11 @@ def certify(sigma1: System, sigma2: System, domain: Domain | None = None, W_degr
                                                           domain)
     timings["build"] = log.pop("build")
     timings["solve"] = log.pop("solve")
+    if interior and method != "grid" and route == "theorem1" and res.solved and \
+            (spec.weights or spec.maximize_eta):
+        built, res, cong, used = _interior(make, built, res, cong, used, interior, conditioning,
+                                           solver, solve_options or {}, comp, domain, notes,
+                                           timings)
     if "solver_choice" in log:
         choice = log.pop("solver_choice")
         solver = choice["solver"]
@@ -271,7 +290,47 @@ def certify(sigma1: System, sigma2: System, domain: Domain | None = None, W_degr
     if "note" in log:
         notes.append(log["note"])
     return _finish(res, built, cong, method, spec, used, sigma1, domain, W_degree, Y_degree,
-                   check_points, seed, solver, base, t0)
+                   check_points, seed, solver, base, t0, store_identity)
+
+
+def _optimised_constants(res, built, cong, used) -> dict[str, float]:
+    """The four constants of a solved program (ρ̃ read back as η), before any floor."""
+    out = dict(used.fixed)
+    for k, e in built.scalars.items():
+        value = float(res.value(e))
+        if k == "rho":
+            out["eta"] = 1.0 / max(value / (cong.s ** 2 if cong else 1.0), FLOOR)
+        else:
+            out[k] = max(value, FLOOR)
+    return out
+
+
+def _interior(make, built, res, cong, used, interior: float, conditioning, solver, options,
+              comp, domain, notes, timings):
+    """Re-solve at constants backed off from the optimum by ``interior`` (see ``certify``)."""
+    best = _optimised_constants(res, built, cong, used)
+    eased = {k: (v / (1 + interior) if k == "eta" else v * (1 + interior))
+             if k in used.weights or (k == "eta" and used.maximize_eta) else v
+             for k, v in best.items()}
+    spec = objective_spec(eased, None, None)
+    _log.info("interior re-solve at %s (the optimum backed off by %g)",
+              ", ".join(f"{k}={v:.6g}" for k, v in eased.items()), interior)
+    t = time.perf_counter()
+    b2, r2, c2, u2, log2 = solve_with_strategy(make, spec, cong if cong is not None else
+                                               conditioning, "direct", solver, options, comp,
+                                               domain)
+    timings["interior"] = time.perf_counter() - t
+    changed = ", ".join(f"{k} {best[k]:.6g} -> {eased[k]:.6g}" for k in best
+                        if eased[k] != best[k])
+    if not r2.solved:
+        notes.append(f"the interior re-solve ({changed}) ended {r2.status}; the certificate "
+                     "keeps the optimum, whose Gram matrices may be too singular for "
+                     "verify --exact")
+        return built, res, cong, used
+    notes.append(f"optimum backed off by {interior:g} and re-solved without an objective "
+                 f"({changed}), so that the Gram matrices are interior (for verify --exact); "
+                 "interior=0 keeps the optimum")
+    return b2, r2, c2, u2
 
 
 def _griddable(comp, domain: Domain, W_states, Y_states) -> bool:
@@ -298,7 +357,8 @@ def _remaining(pd, modes, excluded) -> list[str]:
 
 
 def _finish(res, built: Built, cong: Congruence | None, method, spec, used, sigma1, domain,
-            W_degree, Y_degree, check_points, seed, solver, base, t0) -> SimilarityResult:
+            W_degree, Y_degree, check_points, seed, solver, base, t0,
+            store_identity: bool = True) -> SimilarityResult:
     timings, notes = base["timings"], base["notes"]
     details = dict(built.details)
     details["solver_status"] = res.solver_status
@@ -389,8 +449,15 @@ def _finish(res, built: Built, cong: Congruence | None, method, spec, used, sigm
                 + _retry_hint(solver) + ".")
         return SimilarityResult("solver_failed", method, constants, W, Y, variables,
                                 diagnosis=text, check=check, sos=res, details=details, **base)
+    identity = None
+    if store_identity and method in ("sos", "vertex") and built.identity is not None:
+        try:
+            identity = identity_record(built, res, cong, base["margin"])
+        except IdentityTooLarge as exc:
+            notes.append(str(exc))
     return SimilarityResult("certified", method, constants, W, Y, variables, diagnosis="",
-                            check=check, sos=res, details=details, **base)
+                            check=check, sos=res, details=details, sos_identity=identity,
+                            **base)
 
 
 def _retry_hint(solver: str) -> str:

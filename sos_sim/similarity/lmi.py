@@ -178,11 +178,14 @@ class Congruence:
 
 @dataclass
 class LMIInfo:
-    """What :func:`theorem1_matrix` built: ``schur`` is "full", "partial" or "" (none)."""
+    """What :func:`theorem1_matrix` built: ``schur`` is "full", "partial" or "" (none);
+    ``eliminated`` are the 0-based rows of the full matrix (order x, p, qd, w) that the Schur
+    complement removed (an exact checker must know which block it re-eliminates)."""
 
     size: int
     full_size: int
     schur: str
+    eliminated: tuple[int, ...] = ()
 
 
 def constant_rows(q_basis: tuple[np.ndarray, np.ndarray, np.ndarray], constants: Constants):
@@ -242,18 +245,19 @@ def theorem1_matrix(A, B, C, D, E, W: AffineExpr, Wdot: AffineExpr | None,
         Q = q_matrix(q_basis, constants)
         return bmat([[X, G.T, B], [G, Rinv, None], [B.T, None, Q]]), LMIInfo(full, full, "")
     f, r, Qff = split
+    gone = tuple(int(k) for k in n + p + qd + f)
     Qinv = np.linalg.inv(Qff)
     Qinv = 0.5 * (Qinv + Qinv.T)
     Bf = B[:, f]
     BQB = Bf @ Qinv @ Bf.T
     BQB = 0.5 * (BQB + BQB.T)
     if r.size == 0:
-        return bmat([[X - BQB, G.T], [G, Rinv]]), LMIInfo(n + p + qd, full, "full")
+        return bmat([[X - BQB, G.T], [G, Rinv]]), LMIInfo(n + p + qd, full, "full", gone)
     Br = B[:, r]
     Q = q_matrix(q_basis, constants)
     Qrr = Q[np.ix_(r, r)]
     return (bmat([[X - BQB, G.T, Br], [G, Rinv, None], [Br.T, None, Qrr]]),
-            LMIInfo(n + p + qd + r.size, full, "partial"))
+            LMIInfo(n + p + qd + r.size, full, "partial", gone))
 
 def evaluate_at(e: AffineExpr, values: Mapping[str, float]) -> AffineExpr:
     """The expression with its indeterminates replaced by numbers: a constant AffineExpr."""

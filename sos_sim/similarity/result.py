@@ -12,6 +12,7 @@
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -48,6 +49,7 @@ class SimilarityResult:
     necessary: NecessaryResult | None = None
     sos: SOSResult | None = None
     details: dict[str, Any] = field(default_factory=dict)
+    sos_identity: dict[str, Any] | None = None  # certified sos / vertex: see .identity
 
     @property
     def certified(self) -> bool:
@@ -102,7 +104,8 @@ class SimilarityResult:
         write_certificate(self.certificate(), path)
 
     def certificate(self) -> dict[str, Any]:
-        """The certificate-format v1 dictionary (../shared/docs/certificate-format.md)."""
+        """The certificate-format v1 dictionary (../shared/docs/certificate-format.md), with
+        the optional field "sos_identity" (:mod:`.identity`) when the result recorded one."""
         if self.status not in ("certified", "grid_feasible"):
             raise ValueError(f"no certificate: the status is {self.status!r}")
         from .. import __version__
@@ -122,6 +125,8 @@ class SimilarityResult:
                "method": method, "sos_sim_version": __version__}
         if self.Y is not None:
             out["Y"] = polynomial_json(self.Y, self.variables)
+        if self.sos_identity is not None and self.method in ("sos", "vertex"):
+            out["sos_identity"] = copy.deepcopy(self.sos_identity)
         return out
 
 

@@ -23,6 +23,19 @@ def to_float(value: sp.Expr) -> float:
     return float(sp.N(value, 30))
 
 
+def inward_float(value: sp.Expr, direction: int) -> float:
+    """The double nearest to ``value`` on its ``direction`` side (+1: >= value, -1: <= value).
+
+    Box bounds are stored this way so that the float box of a certificate lies inside the exact
+    box the program was built on (pi/3 in a spec must not become a double above pi/3)."""
+    f = to_float(value)
+    exact = sp.N(value, 50)
+    step = math.inf if direction > 0 else -math.inf
+    while (sp.Float(f, 50) < exact) if direction > 0 else (sp.Float(f, 50) > exact):
+        f = math.nextafter(f, step)
+    return f
+
+
 def _exact(value: Any, name: str) -> sp.Expr:
     """A finite real sympy number from a number, a sympy number or a text like '-pi/3'."""
     try:
@@ -65,7 +78,7 @@ class Domain:
                 raise DomainError(f"domain: {name!r} has lo = {to_float(lo)} >= hi = "
                                   f"{to_float(hi)}; need lo < hi")
             self.box_exact[name] = (lo, hi)
-            self.box[name] = (to_float(lo), to_float(hi))
+            self.box[name] = (inward_float(lo, 1), inward_float(hi, -1))
         if isinstance(constraints, str):
             raise DomainError("domain: constraints must be a list of expressions")
         self.constraints: tuple[sp.Expr, ...] = ()

@@ -11,7 +11,11 @@ from sos_sim.systems import Domain, DomainError, real_symbol
 
 def test_exact_and_float_bounds():
     d = Domain({"th": (-sp.pi / 3, sp.pi / 3), real_symbol("u21"): (-3, 3), "v": ("-pi/2", 0.5)})
-    assert d.bounds("th") == (-1.0471975511965979, 1.0471975511965979)  # nearest to pi/3
+    # the doubles just inside pi/3 (the box of a certificate must lie inside the exact box)
+    assert d.bounds("th") == (-1.0471975511965976, 1.0471975511965976)
+    assert sp.Float(d.bounds("th")[1], 50) < sp.N(sp.pi / 3, 50)
+    assert sp.Float(math.nextafter(d.bounds("th")[1], 2.0), 50) > sp.N(sp.pi / 3, 50)
+    assert d.bounds("v")[0] > -math.pi / 2 - 1e-15
     assert d.bounds("th")[1] == pytest.approx(math.pi / 3, abs=1e-15)
     assert d.bounds(real_symbol("th")) == d.bounds("th")
     assert d.exact_bounds("th") == (-sp.pi / 3, sp.pi / 3)
@@ -62,7 +66,7 @@ def test_check_names():
 def test_to_dict_and_back():
     d = Domain({"th": (-sp.pi / 3, sp.pi / 3), "u21": (-3, 3)}, ["th + 1"])
     data = d.to_dict()
-    assert data == {"box": {"th": [-1.0471975511965979, 1.0471975511965979], "u21": [-3.0, 3.0]},
+    assert data == {"box": {"th": [-1.0471975511965976, 1.0471975511965976], "u21": [-3.0, 3.0]},
                     "constraints": ["th + 1"]}
     again = Domain.from_dict(data)
     assert again.box == d.box and again.constraints == d.constraints

@@ -1,3 +1,5 @@
+"""Fixtures shared by several test folders."""
+
 import importlib.util
 import sys
 from pathlib import Path
@@ -9,7 +11,7 @@ def _load():
     name = "sos_sim_cert_factories"
     if name not in sys.modules:
         spec = importlib.util.spec_from_file_location(
-            name, Path(__file__).resolve().parent / "cert_factories.py")
+            name, Path(__file__).resolve().parent / "certificate" / "cert_factories.py")
         module = importlib.util.module_from_spec(spec)
         sys.modules[name] = module
         spec.loader.exec_module(module)
@@ -18,5 +20,5 @@ def _load():
 
 @pytest.fixture
 def factories():
-    """The certificate factories of cert_factories.py (pair, nonlinear, trig, ...)."""
+    """The certificate factories of certificate/cert_factories.py (pair, nonlinear, trig, ...)."""
     return _load()

@@ -1,0 +1,120 @@
+"""check_exact end to end: stored certificates are proved, mutated ones are refused at the right step."""
+
+import copy
+import json
+from pathlib import Path
+
+import pytest
+
+from sos_sim.certificate import load_certificate
+from sos_sim.exact import check_exact
+
+ROOT = Path(__file__).resolve().parents[2]
+FAST = ["pvtol.json", "moore_greitzer_stabilised.json"]  # rc_ladder.json: .ci/run (45 s)
+
+
+def stored(name):
+    return json.loads((ROOT / "certificates" / name).read_text())
+
+
+def failed_step(report):
+    assert not report.proved
+    return report.failure.name, report.failure.detail
+
+
+@pytest.mark.parametrize("name", FAST)
+def test_stored_polynomial_certificates_are_proved_exactly(name):
+    report = check_exact(load_certificate(stored(name)))
+    assert report.proved, report.summary()
+    names = [s.name for s in report.steps]
+    assert names[:4] == ["constants", "rebuild", "killing", "metric"]
+    assert any(n.startswith("lmi") for n in names)
+    assert "proved exactly" in report.summary()
+
+
+def test_pvtol_steps_say_what_was_proved():
+    report = check_exact(load_certificate(stored("pvtol.json")))
+    detail = {s.name: s.detail for s in report.steps}
+    assert "2 vertices of ['u21']" in detail["vertices"]
+    assert "T^-1" in detail["congruence"]
+    lmis = [s for s in report.steps if s.name.startswith("lmi")]
+    assert len(lmis) == 2 and all("SOS identity exact" in s.detail for s in lmis)
+
+
+@pytest.fixture(scope="module")
+def mg():
+    return stored("moore_greitzer_stabilised.json")
+
+
+def test_eta_far_too_large_is_refused(mg):
+    d = copy.deepcopy(mg)
+    d["constants"]["eta"] *= 1e3
+    step, detail = failed_step(check_exact(load_certificate(d)))
+    assert step.startswith("lmi") and "not PSD" in detail
+
+
+def test_Y_scaled_breaks_the_identity(mg):
+    d = copy.deepcopy(mg)
+    for t in d["Y"]["terms"]:
+        t["coefficients"] = [[10 * c for c in row] for row in t["coefficients"]]
+    step, detail = failed_step(check_exact(load_certificate(d)))
+    assert step.startswith("lmi")
+
+
+def test_a_gram_entry_nudged_off_the_identity_is_repaired_or_refused(mg):
+    # a tiny nudge is absorbed by the projection: rounding is what it is for
+    d = copy.deepcopy(mg)
+    d["sos_identity"]["lmis"][0]["gram"]["matrix"][0][0] += 1e-10
+    assert check_exact(load_certificate(d)).proved
+    # a large one is not: the projected Gram matrix is indefinite
+    d = copy.deepcopy(mg)
+    G = d["sos_identity"]["lmis"][0]["gram"]["matrix"]
+    k = len(G) - 1
+    G[0][k] = G[k][0] = G[0][k] + 50.0
+    step, detail = failed_step(check_exact(load_certificate(d)))
+    assert step.startswith("lmi") and "not PSD" in detail
+
+
+def test_a_domain_widened_beyond_the_multipliers_is_refused(mg):
+    d = copy.deepcopy(mg)
+    d["problem"]["domain"]["box"]["x1"] = [-0.5, 0.5]
+    step, detail = failed_step(check_exact(load_certificate(d)))
+    assert step.startswith("lmi") and "could not be shown to hold on the domain" in detail
+
+
+def test_without_identity_data_the_check_says_how_to_get_it(mg):
+    d = copy.deepcopy(mg)
+    del d["sos_identity"]
+    step, detail = failed_step(check_exact(load_certificate(d)))
+    assert step == "identity data" and "sos-sim certify" in detail
+
+
+def test_a_grid_certificate_is_not_a_proof(factories):
+    step, detail = failed_step(check_exact(load_certificate(factories.pair())))
+    assert step == "method" and "grid" in detail
+
+
+def test_W_not_positive_definite_is_refused(mg):
+    d = copy.deepcopy(mg)
+    for t in d["W"]["terms"]:
+        t["coefficients"] = [[-c for c in row] for row in t["coefficients"]]
+    step, detail = failed_step(check_exact(load_certificate(d)))
+    assert step == "metric" and "not PSD" in detail
+
+
+def test_vertex_certificate_with_an_interval_parameter_is_proved(factories):
+    # sigma2 has -x2 - 0.1 x2^2 sign(x2): its Jacobian entry -1 - 0.2|x2| is enclosed on the box
+    d = factories.pair(dyn2="-x2 - 0.1*x2**2*sign(x2) + u2", box={"x2": [-1.0, 1.0]})
+    d["method"]["kind"] = "vertex"
+    d["sos_identity"] = {"version": 1, "variables": [], "meaning": {}, "congruence": None,
+                         "schur_rows": [], "margin": 0.0,
+                         "lmis": [{"label": "M", "vertex": {}, "kind": "psd"}], "metric": []}
+    report = check_exact(load_certificate(d))
+    assert report.proved, report.summary()
+    detail = {s.name: s.detail for s in report.steps}
+    assert "df2[0]/dx2 in [-1.2" in detail["interval parameters"]
+    assert sum(n.startswith("lmi") for n in detail) == 2  # both end points
+    # on a box where the entry's range makes M indefinite the check refuses
+    d["problem"]["domain"]["box"]["x2"] = [-60.0, 60.0]
+    step, detail = failed_step(check_exact(load_certificate(d)))
+    assert step.startswith("lmi") and "not PSD" in detail
