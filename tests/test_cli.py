@@ -97,6 +97,33 @@ def test_certify_verify_inspect_round_trip(tmp_path, capsys):
     assert "1 passed, 1 failed, 0 unreadable" in text and "1 passed, 0 failed, 1 unreadable" in text
 
 
+def test_verify_exact_proves_stored_certificates_and_refuses_a_mutant(tmp_path, capsys):
+    good = ROOT / "certificates" / "moore_greitzer_stabilised.json"
+    assert main(["verify", "--exact", "--samples", "256", str(good)]) == 0
+    out = capsys.readouterr().out
+    assert "proved exactly" in out and "exact: 1 proved, 0 not proved" in out
+    mutant = json.loads(good.read_text())
+    for t in mutant["Y"]["terms"]:  # the sampling verifier rejects it too; exact says where
+        t["coefficients"] = [[10 * c for c in row] for row in t["coefficients"]]
+    bad = tmp_path / "mutant.json"
+    bad.write_text(json.dumps(mutant))
+    assert main(["verify", "--exact", "--samples", "256", "--json", str(good), str(bad)]) == 1
+    rows = json.loads(capsys.readouterr().out)["certificates"]
+    assert [r["exact"]["proved"] for r in rows] == [True, False]
+    failed = [s for s in rows[1]["exact"]["steps"] if not s["passed"]]
+    assert failed and failed[0]["name"].startswith("lmi")
+
+
+def test_verify_exact_without_identity_data_fails_with_advice(tmp_path, capsys):
+    data = json.loads((ROOT / "certificates" / "pvtol.json").read_text())
+    del data["sos_identity"]
+    path = tmp_path / "old.json"
+    path.write_text(json.dumps(data))
+    assert main(["verify", "--samples", "256", str(path)]) == 0  # sampling alone still passes
+    assert main(["verify", "--exact", "--samples", "256", str(path)]) == 1
+    assert "no sos_identity field" in capsys.readouterr().out
+
+
 @pytest.mark.solver
 def test_certify_refuses_an_infeasible_pair(tmp_path):
     spec = tmp_path / "unstable.toml"

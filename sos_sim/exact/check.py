@@ -26,7 +26,7 @@ from typing import Any
 from ..certificate import Certificate, read_certificate
 from .identity import DEFAULT_BITS, IdentityError, check_identity
 from .intervals import IntervalError, enclose
-from .ldl import ldl_psd
+from .ldl import prove_psd
 from .lifting import NotPolynomial
 from .polynomial import ExactMatrix
 from .rational import BACKEND, as_float, rational
@@ -162,10 +162,10 @@ def _metric(th: ExactTheorem1, cert: Certificate, ident: dict, bits: int):
     if W.is_constant():
         values = W.constant_value()
         shifted = [[values[i][j] - (floor if i == j else 0) for j in range(n)] for i in range(n)]
-        res = ldl_psd(shifted)
-        if not res.psd:
-            return False, f"W - 1e-9 I is not PSD: {res.reason}"
-        return True, f"W - 1e-9 I PSD by exact LDL^T (min pivot {as_float(res.min_pivot):.3g})"
+        verdict = prove_psd(shifted)
+        if not verdict.psd:
+            return False, f"W - 1e-9 I is not PSD: {verdict.detail}"
+        return True, f"W - 1e-9 I {verdict.detail}"
     margin = rational(ident.get("margin", 0.0))
     if margin < floor:
         return False, f"the stored margin {as_float(margin):g} is below 1e-9"
@@ -182,8 +182,8 @@ def _metric(th: ExactTheorem1, cert: Certificate, ident: dict, bits: int):
                          th.ring, cert.problem.domain.box, cert.problem.domain.constraints, bits)
     if not res.proved:
         return False, f"{res.label}: {res.failure}"
-    return True, (f"W - margin I SOS on the domain (Gram {res.gram_size}, min pivot "
-                  f"{res.min_pivot:.3g}, largest adjustment {res.max_adjustment:.3g})")
+    return True, (f"W - margin I SOS on the domain (Gram {res.gram_size}: {res.psd_detail}; "
+                  f"largest adjustment {res.max_adjustment:.3g})")
 
 
 def _vertex_values(cert: Certificate, records, th: ExactTheorem1, run: _Run):
@@ -243,11 +243,10 @@ def _vertex_lmis(th: ExactTheorem1, cert: Certificate, records, run: _Run) -> No
             if not Mv.is_constant():
                 return False, (f"M still depends on {sorted(Mv.variables_used())} at a vertex: "
                                "a constant LMI cannot prove it")
-            res = ldl_psd(Mv.constant_value())
-            if not res.psd:
-                return False, f"M is not PSD: {res.reason}"
-            return True, f"M ({Mv.shape[0]} x {Mv.shape[0]}) PSD by exact LDL^T (min pivot " \
-                         f"{as_float(res.min_pivot):.3g})"
+            verdict = prove_psd(Mv.constant_value())
+            if not verdict.psd:
+                return False, f"M is not PSD: {verdict.detail}"
+            return True, f"M ({Mv.shape[0]} x {Mv.shape[0]}) {verdict.detail}"
 
         run.step(f"lmi [{label}]", one)
 
@@ -298,10 +297,10 @@ def _sos_lmis(th: ExactTheorem1, cert: Certificate, ident: dict, records, run: _
                 Cff = Mv.block(schur, schur)
                 if not Cff.is_constant():
                     return False, "the Schur-eliminated block is not constant"
-                res = ldl_psd(Cff.constant_value())
-                if not res.definite:
+                verdict = prove_psd(Cff.constant_value())
+                if not verdict.definite:
                     return False, f"the Schur-eliminated block is not positive definite: " \
-                                  f"{res.reason}"
+                                  f"{verdict.detail}"
                 Ci = ExactMatrix.from_constants(_inverse(Cff.constant_value()), variables)
                 Mv = Mv.block(keep, keep) - Mv.block(keep, schur) @ Ci @ Mv.block(schur, keep)
             target = Mv - ExactMatrix.identity(Mv.shape[0], variables, margin)
@@ -310,9 +309,9 @@ def _sos_lmis(th: ExactTheorem1, cert: Certificate, ident: dict, records, run: _
                                  cert.problem.domain.constraints, bits)
             if not res.proved:
                 return False, res.failure
-            return True, (f"SOS identity exact (Gram {res.gram_size}, min pivot "
-                          f"{res.min_pivot:.3g}, largest adjustment {res.max_adjustment:.3g}, "
-                          f"rebuilt vs stored matrix {res.stored_difference:.3g})")
+            return True, (f"SOS identity exact (Gram {res.gram_size}: {res.psd_detail}; "
+                          f"largest adjustment {res.max_adjustment:.3g}, rebuilt vs stored "
+                          f"matrix {res.stored_difference:.3g})")
 
         run.step(f"lmi {label}", one)
 

@@ -27,7 +27,7 @@ import numpy as np
 
 from ..certificate import Add, Call, Mul, Node, Num, Pow, Var
 from .intervals import IntervalError, lower_bound
-from .ldl import ldl_psd
+from .ldl import prove_psd
 from .lifting import LiftedRing
 from .polynomial import ExactMatrix, ExactPolynomial
 from .rational import as_float, rational, round_to_grid
@@ -47,7 +47,7 @@ class IdentityResult:
     proved: bool
     failure: str = ""
     gram_size: int = 0
-    min_pivot: float | None = None
+    psd_detail: str = ""
     max_adjustment: float = 0.0
     residual_before: float = 0.0
     stored_difference: float | None = None
@@ -228,10 +228,10 @@ def check_identity(target: ExactMatrix, record: Mapping, variables: Sequence[str
         blocks, exps = _basis(tr, ineq["basis"])
         Gi, clipped = _psd_rounded(ineq["gram"], bits)
         out.multiplier_clipping = max(out.multiplier_clipping, clipped)
-        res = ldl_psd(Gi)
-        if not res.psd:
+        verdict = prove_psd(Gi)
+        if not verdict.psd:
             out.failure = f"the Gram matrix of multiplier sigma{i + 1} is not PSD after rounding: " \
-                          f"{res.reason}"
+                          f"{verdict.detail}"
             return out
         sigma = _gram_polynomial(blocks, exps, Gi, r, ring)
         R = R - sigma.map(lambda e, g=g_poly: e * g)
@@ -284,10 +284,10 @@ def check_identity(target: ExactMatrix, record: Mapping, variables: Sequence[str
     if not (R - sigma0).max_abs_coefficient() == 0:
         out.failure = "the projected identity does not hold exactly (internal error)"
         return out
-    res = ldl_psd(G)
-    out.min_pivot = as_float(res.min_pivot) if res.pivots else None
-    if not res.psd:
-        out.failure = f"the projected Gram matrix is not PSD: {res.reason}"
+    verdict = prove_psd(G)
+    out.psd_detail = verdict.detail
+    if not verdict.psd:
+        out.failure = f"the projected Gram matrix is not PSD: {verdict.detail}"
         return out
     out.proved = True
     return out

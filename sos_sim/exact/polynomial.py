@@ -450,6 +450,10 @@ class ExactPolynomial:
         names = _check_variables(variables)
         if names == self._variables:
             return self
+        k = len(self._variables)
+        if names[:k] == self._variables:  # appended variables: pad the exponents (hot path)
+            pad = (0,) * (len(names) - k)
+            return self._make(names, {e + pad: c for e, c in self._terms.items()})
         dropped = [n for n in self._variables if n not in names]
         used = [n for n in dropped if any(e[self._variables.index(n)] for e in self._terms)]
         if used:
@@ -863,6 +867,11 @@ class ExactMatrix:
         if self._shape[1] != other._shape[0]:
             raise ValueError(f"cannot multiply matrices of shapes {self._shape} and {other._shape}")
         names, nvars = self._variables, len(self._variables)
+        if min(self._shape + other._shape) >= _DENSE_MIN and self.is_constant() \
+                and other.is_constant():
+            fast = _constant_product(self, other)
+            if fast is not None:
+                return fast
         packed = self._max_exponent() + other._max_exponent() < _FIELD_LIMIT
         if packed:
             operand: Callable[[ExactPolynomial], Any] = lambda p: p._packing()[0]
@@ -922,3 +931,24 @@ def _nested(values: Any, where: str) -> list[list[Any]]:
             raise TypeError(f"{where}: expected a 2-D nested list, found the row {row!r}")
         grid.append(list(row))
     return grid
+
+
+_DENSE_MIN = 8  # constant factors at least this large are multiplied as dense matrices in C
+
+
+def _constant_product(a: ExactMatrix, b: ExactMatrix) -> ExactMatrix | None:
+    """a @ b for constant matrices with flint's fmpq_mat (one C product instead of a Python
+    triple loop: the RC ladder's 104 × 104 products went from seconds to milliseconds), or None
+    when flint is absent or the coefficients are not fmpq."""
+    try:
+        import flint
+    except ImportError:
+        return None
+    coefs = [c for m in (a, b) for row in m._rows for p in row.values()
+             for c in p._terms.values()]
+    if not all(isinstance(c, (flint.fmpq, int)) for c in coefs):
+        return None
+    left = flint.fmpq_mat(a.constant_value())
+    right = flint.fmpq_mat(b.constant_value())
+    product = (left * right).tolist()
+    return ExactMatrix.from_constants(product, a._variables)

@@ -171,7 +171,8 @@ def rebuild(cert: Certificate) -> ExactTheorem1:
                 [[_must(drive.value(r * qd + i), f"Ed[{r}][{i}]").over(ring.variables)
                   for i in range(qd)] for r in range(n2)], (n, qd))
     # Wdot = sum_k dW/dx_k f_k along the composite dynamics (ud eliminated)
-    W_states = [x for x in prob.states if _w_depends(W, ring, x)]
+    used = W.variables_used()
+    W_states = [x for x in prob.states if _w_depends(used, ring, x)]
     f_all = list(s1.dynamics) + list(s2.dynamics)
     fj = _Jacobians(ring, "f", f_all, params)
     X = ExactMatrix.zeros(n, n, ring.variables)
@@ -231,9 +232,9 @@ def _negate(v, ring: LiftedRing, params: list[Parameter]):
                         "needs polynomial outputs")
 
 
-def _w_depends(W: ExactMatrix, ring: LiftedRing, x: str) -> bool:
+def _w_depends(used: set[str], ring: LiftedRing, x: str) -> bool:
     names = {x} | ({sin_name(x), cos_name(x)} if x in ring.trig else set())
-    return bool(W.variables_used() & names)
+    return bool(used & names)
 
 
 def _diagonal(values, ring: LiftedRing) -> ExactMatrix:

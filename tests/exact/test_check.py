@@ -2,6 +2,9 @@
 
 import copy
 import json
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -10,7 +13,7 @@ from sos_sim.certificate import load_certificate
 from sos_sim.exact import check_exact
 
 ROOT = Path(__file__).resolve().parents[2]
-FAST = ["pvtol.json", "moore_greitzer_stabilised.json"]  # rc_ladder.json: .ci/run (45 s)
+STORED = sorted(p.name for p in (ROOT / "certificates").glob("*.json"))
 
 
 def stored(name):
@@ -22,8 +25,12 @@ def failed_step(report):
     return report.failure.name, report.failure.detail
 
 
-@pytest.mark.parametrize("name", FAST)
-def test_stored_polynomial_certificates_are_proved_exactly(name):
+def test_every_stored_certificate_is_listed():
+    assert {"pvtol.json", "moore_greitzer_stabilised.json", "rc_ladder.json"} <= set(STORED)
+
+
+@pytest.mark.parametrize("name", STORED)
+def test_stored_certificates_are_proved_exactly(name):
     report = check_exact(load_certificate(stored(name)))
     assert report.proved, report.summary()
     names = [s.name for s in report.steps]
@@ -118,3 +125,14 @@ def test_vertex_certificate_with_an_interval_parameter_is_proved(factories):
     d["problem"]["domain"]["box"]["x2"] = [-60.0, 60.0]
     step, detail = failed_step(check_exact(load_certificate(d)))
     assert step.startswith("lmi") and "not PSD" in detail
+
+
+def test_the_fractions_backend_proves_the_same(tmp_path):
+    """Without python-flint the check falls back to fractions.Fraction (slower, same verdict)."""
+    code = ("from sos_sim.exact import check_exact; from sos_sim.exact.rational import BACKEND; "
+            "r = check_exact(%r); print(BACKEND, r.proved)"
+            % str(ROOT / "certificates" / "moore_greitzer_stabilised.json"))
+    env = dict(os.environ, SOS_SIM_EXACT_BACKEND="fractions")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
+                         check=True)
+    assert out.stdout.split() == ["fractions", "True"]
