@@ -188,6 +188,21 @@ def call(func: str, arg: Node) -> Node:
 
 
 # --- helpers ------------------------------------------------------------------------------
+def children(node: Node) -> tuple[Node, ...]:
+    """The direct sub-expressions of ``node`` (empty for numbers and names)."""
+    if isinstance(node, (Neg, Call)):
+        return (node.arg,)
+    if isinstance(node, Pow):
+        return (node.base,)
+    if isinstance(node, (Sub, Div)):
+        return (node.left, node.right)
+    if isinstance(node, Add):
+        return node.terms
+    if isinstance(node, Mul):
+        return node.factors
+    return ()
+
+
 def free_names(node: Node) -> frozenset[str]:
     """The variable names ``node`` depends on."""
     out: set[str] = set()
@@ -196,16 +211,8 @@ def free_names(node: Node) -> frozenset[str]:
         n = stack.pop()
         if isinstance(n, Var):
             out.add(n.name)
-        elif isinstance(n, (Neg, Call)):
-            stack.append(n.arg)
-        elif isinstance(n, Pow):
-            stack.append(n.base)
-        elif isinstance(n, (Sub, Div)):
-            stack.extend((n.left, n.right))
-        elif isinstance(n, Add):
-            stack.extend(n.terms)
-        elif isinstance(n, Mul):
-            stack.extend(n.factors)
+        else:
+            stack.extend(children(n))
     return frozenset(out)
 
 

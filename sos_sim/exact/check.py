@@ -260,7 +260,7 @@ def _sos_lmis(th: ExactTheorem1, cert: Certificate, ident: dict, records, run: _
             "(vertex) LMIs only")))
     _vertex_values(cert, records, th, run)
     z = th.sizes
-    n, p, qd, nw = z["n"], z["p"], z["qd"], z["nw"]
+    n, p, qd = z["n"], z["p"], z["qd"]
     variables = th.ring.variables
     cong = ident.get("congruence")
     K = None

@@ -37,8 +37,8 @@ import mpmath
 from mpmath import libmp
 
 from ..certificate.errors import short
-from ..certificate.nodes import (Add, Call, Div, Mul, Neg, Node, Num, Pow, Sub, Var, free_names,
-                                 to_text)
+from ..certificate.nodes import (Add, Call, Div, Mul, Neg, Node, Num, Pow, Sub, Var, children,
+                                 free_names, to_text)
 
 __all__ = ["WORKING_PREC", "MAX_EXP_ARGUMENT", "IntervalError", "enclose", "lower_bound",
            "is_nonnegative", "contains", "fraction_of"]
@@ -436,21 +436,10 @@ def _split_names(node: Node) -> list[str]:
     stack = [node]
     while stack:
         n = stack.pop()
-        if isinstance(n, Call):
-            if n.func in ("abs", "sign"):
-                under |= free_names(n.arg)
-                continue
-            stack.append(n.arg)
-        elif isinstance(n, Neg):
-            stack.append(n.arg)
-        elif isinstance(n, Pow):
-            stack.append(n.base)
-        elif isinstance(n, (Sub, Div)):
-            stack.extend((n.left, n.right))
-        elif isinstance(n, Add):
-            stack.extend(n.terms)
-        elif isinstance(n, Mul):
-            stack.extend(n.factors)
+        if isinstance(n, Call) and n.func in ("abs", "sign"):
+            under |= free_names(n.arg)
+            continue
+        stack.extend(children(n))
     names = sorted(free_names(node))
     return sorted(names, key=lambda name: name not in under)
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 from collections.abc import Iterable, Sequence
 
 from ..certificate import Add, Call, Div, Mul, Neg, Node, Num, Pow, Sub, Var
+from ..certificate.nodes import children, free_names
 from .polynomial import ExactPolynomial
 from .rational import rational
 
@@ -36,20 +37,9 @@ def trig_arguments(nodes: Iterable[Node]) -> set[str]:
     stack = list(nodes)
     while stack:
         node = stack.pop()
-        if isinstance(node, Call):
-            if node.func in ("sin", "cos") and isinstance(node.arg, Var):
-                out.add(node.arg.name)
-            stack.append(node.arg)
-        elif isinstance(node, (Neg,)):
-            stack.append(node.arg)
-        elif isinstance(node, Add):
-            stack.extend(node.terms)
-        elif isinstance(node, Mul):
-            stack.extend(node.factors)
-        elif isinstance(node, (Sub, Div)):
-            stack.extend((node.left, node.right))
-        elif isinstance(node, Pow):
-            stack.append(node.base)
+        if isinstance(node, Call) and node.func in ("sin", "cos") and isinstance(node.arg, Var):
+            out.add(node.arg.name)
+        stack.extend(children(node))
     return out
 
 
@@ -194,16 +184,4 @@ def derivative_node(node: Node, name: str) -> Node:
 
 
 def depends_on(node: Node, name: str) -> bool:
-    if isinstance(node, Var):
-        return node.name == name
-    if isinstance(node, Num):
-        return False
-    if isinstance(node, (Neg, Call)):
-        return depends_on(node.arg, name)
-    if isinstance(node, Pow):
-        return depends_on(node.base, name)
-    if isinstance(node, Add):
-        return any(depends_on(t, name) for t in node.terms)
-    if isinstance(node, Mul):
-        return any(depends_on(t, name) for t in node.factors)
-    return depends_on(node.left, name) or depends_on(node.right, name)
+    return name in free_names(node)
