@@ -210,7 +210,9 @@ def _vertex_values(cert: Certificate, records, th: ExactTheorem1, run: _Run):
         for k in box_names:
             if th.M.degree_in(k) > 1:
                 return False, f"M is not affine in the vertex variable {k}"
-        return True, f"{len(seen)} vertices of {box_names or 'nothing'}; M affine in each"
+        if not box_names:
+            return True, "no box variable is replaced by its end points"
+        return True, f"{len(seen)} vertices of {box_names}; M affine in each"
 
     run.step("vertices", coverage)
     return box_names, ends

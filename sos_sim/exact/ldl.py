@@ -425,9 +425,10 @@ def prove_psd(A: Any, *, labels: Sequence[str] | None = None) -> PSDVerdict:
     13 s at 211 × 211); only when it cannot does :func:`ldl_psd` decide (and say why not)."""
     quick = definite_by_congruence(A, labels=labels)
     if quick.proved:
+        mass = 1.0 - quick.margin if quick.margin is not None else float("nan")
         return PSDVerdict(True, True, "congruence",
                           f"positive definite by exact congruence and diagonal dominance "
-                          f"(margin {quick.margin:.3g})")
+                          f"(off-diagonal mass at most {mass:.1e} of the diagonal)")
     res = ldl_psd(A, labels=labels)
     if res.psd:
         kind = "positive definite" if res.definite else "positive semidefinite"
