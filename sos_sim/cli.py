@@ -137,7 +137,11 @@ def cmd_certify(args) -> int:
         if result.certified:
             log.info("independent check of the certificate (sos_sim.verify)")
             certificate = result.certificate()
-            report = verify_certificate(certificate)
+            try:
+                report = verify_certificate(certificate)
+            except CertificateError as exc:
+                raise InputError(f"{args.spec}: certified, but the independent check cannot "
+                                 f"run on the certificate ({exc}); not written") from None
             log.info("independent check: %s", "passed" if report.passed else "FAILED")
     payload: dict[str, Any] = {"spec": args.spec, "status": result.status, "summary": result.summary()}
     if report is None:

@@ -186,36 +186,57 @@ def _metric(th: ExactTheorem1, cert: Certificate, ident: dict, bits: int):
                   f"largest adjustment {res.max_adjustment:.3g})")
 
 
+def _powers_of(M: ExactMatrix, name: str) -> set[int]:
+    k = M.variables.index(name)
+    return {e[k] for _, _, p in M.nonzero_entries() for e in p.terms}
+
+
 def _vertex_values(cert: Certificate, records, th: ExactTheorem1, run: _Run):
-    """{name: [end points]} of the box variables the records substitute, checked for coverage."""
+    """{name: [values]} of the box variables the records substitute, checked to be enough.
+
+    M affine in v: the values must reach both ends of v's box.  M a function of v² only and
+    affine in it: the values' squares must reach both ends of the range of v² on the box.
+    Every combination of the values must have its LMI (a multi-affine M is then ⪰ 0 on the
+    whole box, a convex combination of those vertices)."""
     box = cert.problem.domain.box
     names = sorted({k for r in records for k in r.get("vertex", {})})
     box_names = [k for k in names if k in box]
-    ends = {k: [rational(box[k][0]), rational(box[k][1])] for k in box_names}
+    values = {k: sorted({rational(r["vertex"][k]) for r in records if k in r.get("vertex", {})})
+              for k in box_names}
 
     def coverage():
-        seen = set()
-        for r in records:
-            vals = r.get("vertex", {})
-            key = []
-            for k in box_names:
-                v = rational(vals[k])
-                if v not in ends[k]:
-                    return False, f"{r.get('label')}: {k} = {vals[k]} is not an end point of the box"
-                key.append(ends[k].index(v))
-            seen.add(tuple(key))
-        missing = 2 ** len(box_names) - len(seen)
-        if missing:
-            return False, f"{missing} vertex combination(s) of {box_names} have no LMI"
+        kinds = []
         for k in box_names:
-            if th.M.degree_in(k) > 1:
-                return False, f"M is not affine in the vertex variable {k}"
+            lo, hi = rational(box[k][0]), rational(box[k][1])
+            vals, powers = values[k], _powers_of(th.M, k)
+            if max(powers, default=0) <= 1:
+                if not (vals[0] <= lo and vals[-1] >= hi):
+                    return False, (f"the LMIs put {k} = {[as_float(v) for v in vals]}, which do "
+                                   f"not reach both ends of its box [{box[k][0]}, {box[k][1]}]")
+                kinds.append(f"{k} (affine)")
+            elif powers <= {0, 2}:
+                t_lo = 0 if lo <= 0 <= hi else min(lo * lo, hi * hi)
+                t_hi = max(lo * lo, hi * hi)
+                squares = [v * v for v in vals]
+                if not (min(squares) <= t_lo and max(squares) >= t_hi):
+                    return False, (f"{k} enters M as {k}^2 only, but the LMIs' values of {k}^2 "
+                                   f"do not reach both ends of its range [{as_float(t_lo)}, "
+                                   f"{as_float(t_hi)}]")
+                kinds.append(f"{k} (through {k}^2)")
+            else:
+                return False, (f"M is not affine in the vertex variable {k}, nor in {k}^2 "
+                               f"(powers {sorted(powers)})")
+        seen = {tuple(rational(r["vertex"][k]) for k in box_names) for r in records}
+        missing = [c for c in itertools.product(*(values[k] for k in box_names))
+                   if c not in seen]
+        if missing:
+            return False, f"{len(missing)} vertex combination(s) of {box_names} have no LMI"
         if not box_names:
             return True, "no box variable is replaced by its end points"
-        return True, f"{len(seen)} vertices of {box_names}; M affine in each"
+        return True, f"{len(seen)} vertices of {', '.join(kinds)}"
 
     run.step("vertices", coverage)
-    return box_names, ends
+    return box_names, values
 
 
 def _vertex_lmis(th: ExactTheorem1, cert: Certificate, records, run: _Run) -> None:

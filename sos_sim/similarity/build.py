@@ -183,8 +183,10 @@ def vertex_modes(pd: PolynomialData, excluded: set[sp.Symbol], max_vertices: int
         if powers <= {0, 1}:
             out[v] = ("affine", (lo, hi))
         elif powers <= {0, 2}:
-            tlo = 0.0 if lo <= 0 <= hi else min(lo * lo, hi * hi)
-            out[v] = ("even", (math.sqrt(tlo), math.sqrt(max(lo * lo, hi * hi))))
+            # the end points of |v| themselves (not sqrt of their rounded squares): M is then
+            # checked at v² = lo² and hi² exactly, which an exact re-check can confirm
+            out[v] = ("even", (0.0 if lo <= 0 <= hi else min(abs(lo), abs(hi)),
+                               max(abs(lo), abs(hi))))
         if 2 ** len(out) > max_vertices:
             del out[v]
             break

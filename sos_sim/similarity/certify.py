@@ -180,8 +180,9 @@ def certify(sigma1: System, sigma2: System, domain: Domain | None = None, W_degr
         constants off by this relative amount (γ, δ, μ up, η down: M only grows) and re-solve
         without an objective.  An optimum sits on the boundary of the feasible set, where Gram
         matrices are singular and an exact re-check by rounding fails; the re-solve gives an
-        interior point at constants worse by this fraction.  0 keeps the optimum.  (Route
-        theorem1 only.)
+        interior point at constants worse by this fraction.  0 keeps the optimum.  (Programs
+        with SOS constraints only: constant LMIs hold with the margin at an optimum too, and
+        the exact check needs no Gram matrix for them.  On route theorem3 stage 2 is re-solved.)
     """
     t0 = time.perf_counter()
     if method not in METHODS:
@@ -271,14 +272,15 @@ def certify(sigma1: System, sigma2: System, domain: Domain | None = None, W_degr
         if out.failed:
             return stage1_failure(out, sigma1, domain, method, W_degree, base, t0)
         built, res, cong, used, log = out.stage2
+        make = out.make2
     else:
         built, res, cong, used, log = solve_with_strategy(make, spec, conditioning, search,
                                                           solver, solve_options or {}, comp,
                                                           domain)
     timings["build"] = log.pop("build")
     timings["solve"] = log.pop("solve")
-    if interior and method != "grid" and route == "theorem1" and res.solved and \
-            (spec.weights or spec.maximize_eta):
+    if interior and method != "grid" and res.solved and (spec.weights or spec.maximize_eta) \
+            and built.program.sos_constraints:
         built, res, cong, used = _interior(make, built, res, cong, used, interior, conditioning,
                                            solver, solve_options or {}, comp, domain, notes,
                                            timings)
@@ -327,6 +329,12 @@ def _interior(make, built, res, cong, used, interior: float, conditioning, solve
                      "keeps the optimum, whose Gram matrices may be too singular for "
                      "verify --exact")
         return built, res, cong, used
+    for key in ("route", "theorem3"):
+        if key in built.details:
+            b2.details[key] = built.details[key]
+    if "scale" in b2.extras:
+        b2.details["theorem3"] = dict(b2.details["theorem3"],
+                                      scale=float(r2.value(b2.extras["scale"])))
     notes.append(f"optimum backed off by {interior:g} and re-solved without an objective "
                  f"({changed}), so that the Gram matrices are interior (for verify --exact); "
                  "interior=0 keeps the optimum")

@@ -130,6 +130,7 @@ class TwoStage:
     res1: object
     stage2: tuple | None = None
     notes: list[str] = field(default_factory=list)
+    make2: object = None  # the stage-2 builder make(spec, cong, coarse) (W = t·W1, Y = t·Y1)
 
     @property
     def failed(self) -> bool:
@@ -185,9 +186,9 @@ def two_stage(make, spec: ObjectiveSpec, rate: float, conditioning, search: str,
               "Y = t*Y1 (%s)", res1.status, kappa, timings["stage1"], spec.describe())
     t1 = time.perf_counter()
     form2 = FixedMetricForm(W1, Y1)
-    built, res, cong, used, log = solve_with_strategy(
-        lambda sp_, c, coarse=False: make(sp_, c, coarse, form2), spec, conditioning, search,
-        solver, opts, comp, domain)
+    out.make2 = lambda sp_, c, coarse=False: make(sp_, c, coarse, form2)
+    built, res, cong, used, log = solve_with_strategy(out.make2, spec, conditioning, search,
+                                                      solver, opts, comp, domain)
     timings["stage2"] = time.perf_counter() - t1
     log["build"] += log1["build"]
     log["solve"] += log1["solve"]

@@ -42,7 +42,7 @@ def test_stored_certificates_are_proved_exactly(name):
 def test_pvtol_steps_say_what_was_proved():
     report = check_exact(load_certificate(stored("pvtol.json")))
     detail = {s.name: s.detail for s in report.steps}
-    assert "2 vertices of ['u21']" in detail["vertices"]
+    assert "2 vertices of u21 (affine)" in detail["vertices"]
     assert "T^-1" in detail["congruence"]
     lmis = [s for s in report.steps if s.name.startswith("lmi")]
     assert len(lmis) == 2 and all("SOS identity exact" in s.detail for s in lmis)
@@ -136,3 +136,44 @@ def test_the_fractions_backend_proves_the_same(tmp_path):
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
                          check=True)
     assert out.stdout.split() == ["fractions", "True"]
+
+
+def _certified(s1, s2, domain, **kw):
+    from sos_sim.similarity import certify
+
+    r = certify(s1, s2, domain, check_points=500, **kw)
+    assert r.status == "certified", r.summary()
+    return load_certificate(r.certificate())
+
+
+@pytest.mark.solver
+def test_vertices_through_v_squared_are_proved():
+    """x1³ in Σ1: M depends on x1 only through x1², checked at x1² = 0.04 and 0.49."""
+    from sos_sim.systems import Domain, System
+
+    s1 = System(["x1"], ["u1"], ["-x1 - x1**3 + u1"], ["x1"])
+    s2 = System(["x2"], ["u2"], ["-x2 + u2"], ["x2"], driving=[[1]])
+    cert = _certified(s1, s2, Domain({"x1": (0.2, 0.7)}), method="vertex")
+    assert cert.method["vertices"] == {"x1": ["even", [0.2, 0.7]]}
+    report = check_exact(cert)
+    assert report.proved, report.summary()
+    assert "x1 (through x1^2)" in {s.name: s.detail for s in report.steps}["vertices"]
+    # a record dropped: the range of x1² is no longer covered
+    d = copy.deepcopy(cert.raw)
+    d["sos_identity"]["lmis"] = d["sos_identity"]["lmis"][:1]
+    step, detail = failed_step(check_exact(load_certificate(d)))
+    assert step == "vertices" and "do not reach both ends" in detail
+
+
+@pytest.mark.solver
+def test_theorem3_route_certificate_is_proved():
+    """Route theorem3 (stage 2 re-solved at constants backed off by 0.1%) on a cubic pair."""
+    from sos_sim.systems import Domain, System
+
+    s1 = System(["x1"], ["u1"], ["-x1 - x1**3 + u1"], ["x1"])
+    s2 = System(["x2"], ["u2"], ["-x2 + u2"], ["x2"], driving=[[1]])
+    cert = _certified(s1, s2, Domain({"x1": (-1, 1)}), route="theorem3", vertices=False,
+                      minimize="gamma", fixed={"delta": 1.0, "mu": 1.0, "eta": 0.1})
+    assert cert.method["route"] == "theorem3"
+    report = check_exact(cert)
+    assert report.proved, report.summary()
