@@ -153,12 +153,27 @@ def cmd_certify(args) -> int:
         _emit(args, payload, result.summary() + "\nindependent check FAILED, certificate not written: "
               + report.summary())
         return 1
+    if args.exact:
+        from .exact import check_exact
+        from .certificate import load_certificate
+
+        log.info("exact re-check of the certificate (sos_sim.exact)")
+        exact = check_exact(load_certificate(certificate))
+        payload["exact"] = exact.to_dict()
+        log.info("exact re-check: %s", "proved" if exact.proved else "NOT proved")
+        if not exact.proved:
+            payload["written"] = None
+            _emit(args, payload, result.summary() + f"\nindependent check: {report.summary()}"
+                  f"\nexact re-check FAILED, certificate not written: {exact.summary()}")
+            return 1
     try:
         write_certificate(certificate, args.output)
     except (CertificateError, OSError) as exc:
         raise InputError(f"cannot write {args.output}: {exc}") from None
     payload["written"] = args.output
-    _emit(args, payload, result.summary() + f"\nindependent check: {report.summary()}\nwritten: {args.output}")
+    exact_line = "\nexact re-check: proved exactly" if "exact" in payload else ""
+    _emit(args, payload, result.summary() + f"\nindependent check: {report.summary()}"
+          + exact_line + f"\nwritten: {args.output}")
     return 0
 
 
@@ -357,6 +372,17 @@ def cmd_inspect(args) -> int:
     for key in ("margin", "degrees", "abstractions"):
         if key in raw:
             lines.append(f"  {key}: {raw[key]}")
+    ident = raw.get("sos_identity")
+    if isinstance(ident, dict):
+        lmis = ident.get("lmis", [])
+        grams = sorted({len(r["gram"]["basis"]["blocks"]) for r in lmis if r.get("kind") == "sos"})
+        lines.append(f"  sos_identity: {len(lmis)} LMI record(s) ({', '.join(sorted({r.get('kind', '?') for r in lmis}))})"
+                     + (f", Gram sizes {grams}" if grams else "")
+                     + (", congruence" if ident.get("congruence") else "")
+                     + (f", {len(ident['schur_rows'])} Schur-eliminated rows" if ident.get("schur_rows") else "")
+                     + "; re-check with sos-sim verify --exact")
+    else:
+        lines.append("  sos_identity: none (sos-sim verify --exact needs it; re-run certify)")
     _emit(args, {"certificate": args.certificate, "raw": raw}, "\n".join(lines))
     return 0
 
@@ -417,6 +443,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--verbose", action="store_true", help="show the solver's iterations "
                    "(on stderr with --json)")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    p.add_argument("--exact", action="store_true", help="write the certificate only if it is "
+                   "also proved in exact arithmetic (as sos-sim verify --exact)")
     p.set_defaults(func=cmd_certify)
 
     p = sub.add_parser("verify", help="re-check stored certificates by sampling")

@@ -4,7 +4,8 @@
     [sigma2]   the same, plus driving (n2 × qd matrix of expressions)
     [domain]   box = { name = [lo, hi] }, constraints = ["g(x) >= 0" written as "g(x)"]
     [certify]  method, solver, W_degree, Y_degree, W_variables, Y_variables, fixed, minimize,
-               margin, embedding, route ("theorem1" | "theorem3"), rate (λ of route "theorem3")
+               margin, embedding, route ("theorem1" | "theorem3"), rate (λ of route "theorem3"),
+               interior (back-off of an optimum before the re-solve for the exact check)
 
 Expressions are strings parsed by the whitelist parser of :mod:`sos_sim.systems.parse`; the file
 itself is read with :mod:`tomllib`.  Unknown tables or keys are errors (typos must not pass
@@ -25,7 +26,7 @@ MAX_SPEC_BYTES = 5_000_000
 SYSTEM_KEYS = {"name", "states", "inputs", "disturbances", "parameters", "dynamics", "outputs", "driving"}
 DOMAIN_KEYS = {"box", "constraints"}
 CERTIFY_KEYS = {"method", "solver", "W_degree", "Y_degree", "W_variables", "Y_variables", "fixed",
-                "minimize", "margin", "embedding", "route", "rate"}
+                "minimize", "margin", "embedding", "route", "rate", "interior"}
 TABLES = {"sigma1": SYSTEM_KEYS, "sigma2": SYSTEM_KEYS, "domain": DOMAIN_KEYS, "certify": CERTIFY_KEYS}
 
 

@@ -114,6 +114,30 @@ def test_verify_exact_proves_stored_certificates_and_refuses_a_mutant(tmp_path, 
     assert failed and failed[0]["name"].startswith("lmi")
 
 
+@pytest.mark.solver
+def test_certify_exact_writes_only_proved_certificates(tmp_path, capsys):
+    spec = tmp_path / "pair.toml"
+    spec.write_text(SCALAR_SPEC)
+    cert = tmp_path / "pair.json"
+    assert main(["certify", str(spec), "-o", str(cert), "--exact", "--quiet"]) == 0
+    assert "exact re-check: proved exactly" in capsys.readouterr().out
+    assert main(["inspect", str(cert)]) == 0
+    assert "sos_identity: " in capsys.readouterr().out
+
+
+@pytest.mark.solver
+def test_certify_exact_refuses_an_optimum_that_does_not_round(tmp_path, capsys):
+    # interior = 0 keeps the optimum of gamma, whose Gram matrix is singular (measured: the
+    # projected Gram matrix then has a negative pivot of about -1e-8)
+    text = (ROOT / "examples" / "moore_greitzer_stabilised.toml").read_text()
+    spec = tmp_path / "mg.toml"
+    spec.write_text(text.replace("margin = 1e-3", "margin = 1e-3\ninterior = 0"))
+    cert = tmp_path / "mg.json"
+    assert main(["certify", str(spec), "-o", str(cert), "--exact", "--quiet"]) == 1
+    assert "exact re-check FAILED, certificate not written" in capsys.readouterr().out
+    assert not cert.exists()
+
+
 def test_verify_exact_without_identity_data_fails_with_advice(tmp_path, capsys):
     data = json.loads((ROOT / "certificates" / "pvtol.json").read_text())
     del data["sos_identity"]
@@ -122,6 +146,8 @@ def test_verify_exact_without_identity_data_fails_with_advice(tmp_path, capsys):
     assert main(["verify", "--samples", "256", str(path)]) == 0  # sampling alone still passes
     assert main(["verify", "--exact", "--samples", "256", str(path)]) == 1
     assert "no sos_identity field" in capsys.readouterr().out
+    assert main(["inspect", str(path)]) == 0
+    assert "sos_identity: none" in capsys.readouterr().out
 
 
 @pytest.mark.solver
