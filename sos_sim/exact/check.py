@@ -84,7 +84,7 @@ class _Run:
         try:
             ok, detail = fn()
         except (NotPolynomial, IntervalError, IdentityError, ValueError, KeyError,
-                TypeError, ZeroDivisionError) as exc:
+                TypeError, IndexError, AttributeError, ZeroDivisionError) as exc:
             ok, detail = False, f"{type(exc).__name__}: {exc}"
         self.report.steps.append(ExactStep(name, bool(ok), detail, time.perf_counter() - t))
         if not ok:
@@ -106,16 +106,21 @@ def check_exact(cert: Certificate | str | os.PathLike, *,
         report.proved = True
     except _Failed:
         pass
+    except (AttributeError, TypeError, KeyError, IndexError, ValueError) as exc:
+        report.steps.append(ExactStep("identity data", False, "the sos_identity field is "
+                                      f"malformed ({type(exc).__name__}: {exc})", 0.0))
     report.seconds = time.perf_counter() - t0
     return report
 
 
 def _check(cert: Certificate, run: _Run, bits: int) -> None:
-    c = cert.constants
-    run.step("constants", lambda: (all(rational(v) > 0 for v in c.as_dict().values()),
-                                   "gamma, delta, mu, eta > 0" if all(
-                                       rational(v) > 0 for v in c.as_dict().values())
-                                   else f"not all positive: {c.as_dict()}"))
+    constants = cert.constants.as_dict()
+
+    def positive():
+        bad = {k: v for k, v in constants.items() if not rational(v) > 0}
+        return (not bad, f"not positive: {bad}" if bad else "gamma, delta, mu, eta > 0")
+
+    run.step("constants", positive)
     kind = cert.method.get("kind")
     ident = cert.raw.get("sos_identity")
     if kind not in ("sos", "vertex"):

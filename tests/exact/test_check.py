@@ -177,3 +177,25 @@ def test_theorem3_route_certificate_is_proved():
     assert cert.method["route"] == "theorem3"
     report = check_exact(cert)
     assert report.proved, report.summary()
+
+
+@pytest.mark.parametrize("path, value", [
+    (("lmis",), "not a list"),
+    (("lmis", 0), 7),
+    (("lmis", 0, "gram"), None),
+    (("lmis", 0, "gram", "matrix"), [[1.0]]),
+    (("lmis", 0, "gram", "basis", "exponents"), [[0, 0, 0]]),
+    (("lmis", 0, "matrix", "terms"), [{"exponent": [1], "coefficients": "x"}]),
+    (("lmis", 0, "inequalities", 0, "g"), {"shape": [1, 1]}),
+    (("variables",), ["nonsense"]),
+    (("congruence", "T"), [[1.0, 2.0]]),
+    (("schur_rows",), [99]),
+])
+def test_malformed_identity_data_is_refused_without_a_traceback(mg, path, value):
+    d = copy.deepcopy(mg)
+    node = d["sos_identity"]
+    for key in path[:-1]:
+        node = node[key]
+    node[path[-1]] = value
+    report = check_exact(load_certificate(d))
+    assert not report.proved and report.failure is not None
