@@ -2,6 +2,7 @@
 
     constants    γ, δ, μ, η > 0
     rebuild      M(x, w) of Theorem 1 from the certificate alone (:mod:`.theorem1`)
+    abstractions the compiler's recorded interval abstractions hold (outward-rounded enclosures)
     killing      Ed's columns are Killing fields of W: the residual is exactly 0 (mod sin²+cos²=1)
     metric       W ⪰ 1e-9·I: exact LDLᵀ (constant W) or the stored SOS identity (polynomial W)
     vertices     the end points of every vertex variable are covered and M is affine in each
@@ -23,9 +24,9 @@ import time
 from dataclasses import dataclass, field
 from typing import Any
 
-from ..certificate import Certificate, read_certificate
+from ..certificate import Certificate, parse_expression, read_certificate
 from .identity import DEFAULT_BITS, IdentityError, check_identity
-from .intervals import IntervalError, enclose
+from .intervals import IntervalError, contains, enclose
 from .ldl import prove_psd
 from .lifting import NotPolynomial
 from .polynomial import ExactMatrix
@@ -139,6 +140,8 @@ def _check(cert: Certificate, run: _Run, bits: int) -> None:
 
     run.step("rebuild", do_rebuild)
     th = holder["th"]
+    if ident.get("abstractions"):
+        run.step("abstractions", lambda: _abstractions(cert, ident["abstractions"]))
     run.step("killing", lambda: _killing(th))
     run.step("metric", lambda: _metric(th, cert, ident, bits))
     records = ident.get("lmis", [])
@@ -148,6 +151,23 @@ def _check(cert: Certificate, run: _Run, bits: int) -> None:
         _vertex_lmis(th, cert, records, run)
     else:
         _sos_lmis(th, cert, ident, records, run, bits)
+
+
+def _abstractions(cert: Certificate, records) -> tuple[bool, str]:
+    """The compiler's interval abstractions (p = expression in [lo, hi]) hold on the box: an
+    outward-rounded enclosure of the expression lies inside the stored interval."""
+    box = cert.problem.domain.box
+    done = []
+    for rec in records:
+        node = parse_expression(rec["expression"], cert.problem.names)
+        lo, hi = enclose(node, box, pieces=8)
+        a, b = (float(v) for v in rec["interval"])
+        if not contains((a, b), (lo, hi)):
+            return False, (f"{rec['name']} = {rec['expression']} ranges over at least "
+                           f"[{float(lo):.17g}, {float(hi):.17g}] on the box, outside the stored "
+                           f"interval [{a!r}, {b!r}]")
+        done.append(f"{rec['name']} = {rec['expression']} in [{a:.12g}, {b:.12g}]")
+    return True, "; ".join(done) + " (outward-rounded enclosures)"
 
 
 def _killing(th: ExactTheorem1):

@@ -199,3 +199,12 @@ def test_malformed_identity_data_is_refused_without_a_traceback(mg, path, value)
     node[path[-1]] = value
     report = check_exact(load_certificate(d))
     assert not report.proved and report.failure is not None
+
+
+def test_a_recorded_abstraction_interval_that_is_too_narrow_is_refused():
+    d = stored("rc_ladder.json")
+    (rec,) = d["sos_identity"]["abstractions"]
+    assert rec["expression"] == "abs(x1)"
+    rec["interval"] = [0.0, 1.7]  # |x1| reaches 1.732 on the box
+    step, detail = failed_step(check_exact(load_certificate(d)))
+    assert step == "abstractions" and "outside the stored interval" in detail
