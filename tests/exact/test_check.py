@@ -34,7 +34,9 @@ def test_stored_certificates_are_proved_exactly(name):
     report = check_exact(load_certificate(stored(name)))
     assert report.proved, report.summary()
     names = [s.name for s in report.steps]
-    assert names[:4] == ["constants", "rebuild", "killing", "metric"]
+    assert [n for n in names if n != "abstractions"][:4] == ["constants", "rebuild", "killing",
+                                                             "metric"]
+    assert ("abstractions" in names) == bool(stored(name)["sos_identity"]["abstractions"])
     assert any(n.startswith("lmi") for n in names)
     assert "proved exactly" in report.summary()
 
