@@ -332,6 +332,9 @@ def _sos_lmis(th: ExactTheorem1, cert: Certificate, ident: dict, records, run: _
         run.step("congruence", make_K)
     schur = [int(i) for i in ident.get("schur_rows", [])]
     margin = rational(ident.get("margin", 0.0))
+    if margin < 0:
+        run.step("margin", lambda: (False, f"the stored margin {ident.get('margin')} is negative: "
+                                    "the identity would prove M ⪰ -margin·I, not M ⪰ 0"))
     for rec in records:
         label = str(rec.get("label", "?"))
 

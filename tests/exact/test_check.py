@@ -210,3 +210,10 @@ def test_a_recorded_abstraction_interval_that_is_too_narrow_is_refused():
     rec["interval"] = [0.0, 1.7]  # |x1| reaches 1.732 on the box
     step, detail = failed_step(check_exact(load_certificate(d)))
     assert step == "abstractions" and "outside the stored interval" in detail
+
+
+def test_a_negative_margin_cannot_stand_in_for_M(mg):
+    d = copy.deepcopy(mg)
+    d["sos_identity"]["margin"] = -1.0
+    step, detail = failed_step(check_exact(load_certificate(d)))
+    assert step == "margin" and "negative" in detail
