@@ -1,7 +1,9 @@
 """Fixtures shared by several test folders."""
 
+import ast
 import importlib.util
 import sys
+import types
 from pathlib import Path
 
 import pytest
@@ -16,6 +18,47 @@ def _load():
         sys.modules[name] = module
         spec.loader.exec_module(module)
     return sys.modules[name]
+
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def imported_modules(path: Path, package: str) -> list[str]:
+    """Absolute names of every module imported by ``path`` (relative imports resolved)."""
+    out = []
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            out.extend(a.name for a in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")[: len(package.split(".")) - node.level + 1]
+                mod = ".".join(base + ([node.module] if node.module else []))
+            else:
+                mod = node.module
+            out.append(mod)
+            if node.module is None or mod in ("sos_sim",):  # from .. import x: x is a module
+                out.extend(f"{mod}.{a.name}" for a in node.names)
+    return out
+
+
+def check(package: str, allowed_own: tuple[str, ...], allowed_top: set[str]) -> None:
+    folder = ROOT / Path(*package.split("."))
+    files = sorted(folder.glob("*.py"))
+    assert files
+    for path in files:
+        for mod in imported_modules(path, package):
+            top = mod.split(".")[0]
+            if top == "sos_sim":
+                assert mod.startswith(allowed_own), f"{path.name} imports {mod}"
+            else:
+                assert top in allowed_top or top in sys.stdlib_module_names, \
+                    f"{path.name} imports {mod}"
+
+
+@pytest.fixture
+def imports():
+    """The import checker (imported_modules, check) of the independence tests."""
+    return types.SimpleNamespace(imported_modules=imported_modules, check=check)
 
 
 @pytest.fixture

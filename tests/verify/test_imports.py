@@ -1,6 +1,5 @@
 """The verifier is independent: it imports only sos_sim.certificate, numpy, scipy and the stdlib."""
 
-import ast
 import subprocess
 import sys
 from pathlib import Path
@@ -10,50 +9,18 @@ ALLOWED_TOP = {"numpy", "scipy"}
 ALLOWED_OWN = ("sos_sim.certificate", "sos_sim.verify")
 
 
-def imported_modules(path: Path, package: str) -> list[str]:
-    """Absolute names of every module imported by ``path`` (relative imports resolved)."""
-    out = []
-    for node in ast.walk(ast.parse(path.read_text())):
-        if isinstance(node, ast.Import):
-            out.extend(a.name for a in node.names)
-        elif isinstance(node, ast.ImportFrom):
-            if node.level:
-                base = package.split(".")[: len(package.split(".")) - node.level + 1]
-                mod = ".".join(base + ([node.module] if node.module else []))
-            else:
-                mod = node.module
-            out.append(mod)
-            if node.module is None or mod in ("sos_sim",):  # from .. import x: x is a module
-                out.extend(f"{mod}.{a.name}" for a in node.names)
-    return out
+def test_verify_imports_only_the_certificate_package_numpy_scipy(imports):
+    imports.check("sos_sim.verify", ALLOWED_OWN, ALLOWED_TOP)
 
 
-def check(package: str, allowed_own: tuple[str, ...]) -> None:
-    folder = ROOT / Path(*package.split("."))
-    files = sorted(folder.glob("*.py"))
-    assert files
-    for path in files:
-        for mod in imported_modules(path, package):
-            top = mod.split(".")[0]
-            if top == "sos_sim":
-                assert mod.startswith(allowed_own), f"{path.name} imports {mod}"
-            else:
-                assert top in ALLOWED_TOP or top in sys.stdlib_module_names, \
-                    f"{path.name} imports {mod}"
+def test_certificate_imports_no_modelling_layer_and_no_sympy(imports):
+    imports.check("sos_sim.certificate", ("sos_sim.certificate",), ALLOWED_TOP)
 
 
-def test_verify_imports_only_the_certificate_package_numpy_scipy():
-    check("sos_sim.verify", ALLOWED_OWN)
-
-
-def test_certificate_imports_no_modelling_layer_and_no_sympy():
-    check("sos_sim.certificate", ("sos_sim.certificate",))
-
-
-def test_the_import_checker_sees_forbidden_imports(tmp_path):
+def test_the_import_checker_sees_forbidden_imports(tmp_path, imports):
     bad = tmp_path / "bad.py"
     bad.write_text("import sympy\nfrom ..poly import Polynomial\nfrom .. import systems\n")
-    mods = imported_modules(bad, "sos_sim.verify")
+    mods = imports.imported_modules(bad, "sos_sim.verify")
     assert {"sympy", "sos_sim.poly", "sos_sim.systems"} <= set(mods)
 
 
