@@ -200,7 +200,7 @@ def _metric(th: ExactTheorem1, cert: Certificate, ident: dict, bits: int):
     target = W - ExactMatrix.identity(n, th.ring.variables, margin)
     cong = ident.get("congruence")
     if cong:
-        Ti = _inverse([[rational(v) for v in row] for row in cong["T"]])
+        Ti = _inverse(_square(cong["T"], n, "congruence T"))
         Km = ExactMatrix.from_constants(Ti, th.ring.variables)
         target = Km @ target @ Km.T
     res = check_identity(target, records[0], ident["variables"], ident.get("meaning", {}),
@@ -306,6 +306,12 @@ def _sos_lmis(th: ExactTheorem1, cert: Certificate, ident: dict, records, run: _
             "non-polynomial Jacobian entries (" + ", ".join(p.where for p in th.parameters)
             + ") need interval parameters, which the exact check supports for constant "
             "(vertex) LMIs only")))
+    box = cert.problem.domain.box
+    stray = sorted({k for r in records for k in r.get("vertex", {}) if k not in box})
+    if stray:
+        run.step("vertices", lambda: (False, (
+            f"the LMIs put values in for {stray}, which the domain box does not bound: an SOS "
+            "LMI may only replace box variables by their end points")))
     _vertex_values(cert, records, th, run)
     z = th.sizes
     n, p, qd = z["n"], z["p"], z["qd"]
@@ -315,7 +321,7 @@ def _sos_lmis(th: ExactTheorem1, cert: Certificate, ident: dict, records, run: _
     if cong:
         def make_K():
             nonlocal K
-            Ti = _inverse([[rational(v) for v in row] for row in cong["T"]])
+            Ti = _inverse(_square(cong["T"], n, "congruence T"))
             s = rational(cong["s"])
             if s == 0:
                 return False, "the congruence scale s is 0"
@@ -365,6 +371,15 @@ def _sos_lmis(th: ExactTheorem1, cert: Certificate, ident: dict, records, run: _
                           f"matrix {res.stored_difference:.3g})")
 
         run.step(f"lmi {label}", one)
+
+
+def _square(rows, n: int, what: str):
+    """``rows`` as an exact n × n matrix, or ValueError (a T of another size would make K
+    singular and the congruence meaningless)."""
+    if not isinstance(rows, list) or len(rows) != n or \
+            any(not isinstance(r, list) or len(r) != n for r in rows):
+        raise ValueError(f"{what} must be {n} x {n} (the composite state size)")
+    return [[rational(v) for v in row] for row in rows]
 
 
 def _inverse(rows):

@@ -131,7 +131,8 @@ class _Translator:
             if symmetric:
                 coef = [[coef[min(i, j)][max(i, j)] for j in range(shape[1])]
                         for i in range(shape[0])]
-            conv = (lambda c: round_to_grid(float(c), grid)) if grid is not None else rational
+            conv = (lambda c: round_to_grid(_double(c, what), grid)) if grid is not None \
+                else (lambda c: rational(_double(c, what)))
             out.append((self.exponent(t["exponent"]), [[conv(c) for c in row] for row in coef]))
         return ExactMatrix.from_terms(self.ring.variables, shape, out)
 
@@ -139,12 +140,25 @@ class _Translator:
         """A scalar polynomial as a tree with its float coefficients (exact), for intervals."""
         terms = []
         for t in poly["terms"]:
-            factors: list[Node] = [Num(float(t["coefficients"][0][0]))]
+            factors: list[Node] = [Num(_double(t["coefficients"][0][0], "g"))]
             for name, e in zip(self.names, t["exponent"]):
                 if e:
                     factors.append(Pow(_name_node(name), int(e)))
             terms.append(Mul(tuple(factors)))
         return Add(tuple(terms)) if terms else Num(0.0)
+
+
+def _double(c, what: str) -> float:
+    """A coefficient that is a JSON number whose value is exactly a double, as that double.
+
+    The interval bound of g and the identity must be about the same polynomial: a text
+    coefficient, or an integer no double holds exactly (2**60 + 1), would let the two differ."""
+    if isinstance(c, bool) or not isinstance(c, (int, float)):
+        raise IdentityError(f"{what}: coefficient {c!r} is not a JSON number")
+    f = float(c)
+    if rational(f) != rational(c):
+        raise IdentityError(f"{what}: coefficient {c!r} is not exactly a double")
+    return f
 
 
 def _name_node(text: str) -> Node:

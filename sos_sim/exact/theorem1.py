@@ -19,7 +19,8 @@ from dataclasses import dataclass, field
 
 from ..certificate import Certificate, Node
 from ..certificate.model import PolyMatrix
-from .lifting import LiftedRing, NotPolynomial, cos_name, derivative_node, sin_name, trig_arguments
+from .lifting import (LiftedRing, NotPolynomial, cos_name, derivative_node, sign_jumps, sin_name,
+                      trig_arguments)
 from .polynomial import ExactMatrix, ExactPolynomial
 from .rational import rational
 
@@ -107,6 +108,13 @@ def rebuild(cert: Certificate) -> ExactTheorem1:
     trig = trig_arguments(nodes)
     trig |= {v.state for pm in (cert.W, cert.Y) for v in pm.variables if v.kind != "state"}
     ring = LiftedRing(prob.names, trig)
+    for k, e in enumerate(list(s1.dynamics) + list(s2.dynamics) + list(s1.outputs)
+                          + list(s2.outputs)):
+        jumps = sign_jumps(e, ring)
+        if jumps:
+            raise NotPolynomial(f"expression {k} of the dynamics/outputs may jump across "
+                                f"{jumps} = 0 (sign of a state or input that is not shown "
+                                "continuous): its Jacobian, and Theorem 1, do not apply there")
     params: list[Parameter] = []
     pending: dict[tuple, Node] = {}
 

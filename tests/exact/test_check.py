@@ -217,3 +217,42 @@ def test_a_negative_margin_cannot_stand_in_for_M(mg):
     d["sos_identity"]["margin"] = -1.0
     step, detail = failed_step(check_exact(load_certificate(d)))
     assert step == "margin" and "negative" in detail
+
+
+# --- holes found by review: each of these once got "proved exactly" for a false claim -------
+def test_a_congruence_of_the_wrong_size_is_refused(mg):
+    d = copy.deepcopy(mg)
+    n = 4
+    swap = [[1.0 if j == (i + n) % (2 * n) else 0.0 for j in range(2 * n)] for i in range(2 * n)]
+    d["sos_identity"]["congruence"]["T"] = swap  # T^-1's top-left n x n block would be 0
+    step, detail = failed_step(check_exact(load_certificate(d)))
+    assert step == "congruence" and "4 x 4" in detail
+
+
+def test_vertex_values_for_names_outside_the_box_are_refused():
+    d = stored("pvtol.json")
+    d["problem"]["domain"]["box"]["th"] = [-3.0, 3.0]
+    for rec in d["sos_identity"]["lmis"]:
+        rec["vertex"].update({"sin(th)": 0.0, "cos(th)": 1.0})  # M checked at th = 0 only
+    step, detail = failed_step(check_exact(load_certificate(d)))
+    assert step == "vertices" and "does not bound" in detail
+
+
+def test_a_multiplier_coefficient_that_is_not_a_double_is_refused(mg):
+    d = copy.deepcopy(mg)
+    ident = d["sos_identity"]
+    rec, nv = ident["lmis"][0], len(ident["variables"])
+    g = {"variables": ident["variables"], "shape": [1, 1], "terms": [
+        {"exponent": [0] * nv, "coefficients": [[2 ** 60]]},
+        {"exponent": [0] * nv, "coefficients": [[-(2 ** 60 + 1)]]}]}  # exactly -1; as doubles 0
+    rec["inequalities"].append({"g": g, "basis": {"blocks": [0], "exponents": [[0] * nv]},
+                                "gram": [[1.0]]})
+    step, detail = failed_step(check_exact(load_certificate(d)))
+    assert step.startswith("lmi") and "not exactly a double" in detail
+
+
+def test_a_sign_jump_in_the_dynamics_is_refused(mg):
+    d = copy.deepcopy(mg)
+    d["problem"]["sigma1"]["dynamics"][0] += " + 5*sign(x1)"  # trajectories separate at x1 = 0
+    step, detail = failed_step(check_exact(load_certificate(d)))
+    assert step == "rebuild" and "jump across ['x1']" in detail

@@ -77,3 +77,17 @@ def test_derivative_node_of_sign_term_is_tight_after_splitting():
     d = derivative_node(parse("x**2*sign(x)"), "x")
     lo, hi = enclose(d, {"x": (-2.0, 2.0)})
     assert lo >= 0 and abs(float(hi) - 4.0) < 1e-12
+
+
+@pytest.mark.parametrize("text, jumps", [
+    ("x**2*sign(x)", []),            # C¹: the RC ladder's nonlinearity
+    ("x*sign(x) + u", []),           # |x|: continuous
+    ("5*sign(x)", ["x"]),
+    ("sign(x)*u", ["x"]),            # jumps wherever u != 0
+    ("sign(x + u)*(x + u)", ["Add(terms=(Var(name='x'), Var(name='u')))"]),  # not handled
+    ("tanh(x) + abs(u)", []),
+])
+def test_sign_jumps(ring, text, jumps):
+    from sos_sim.exact.lifting import sign_jumps
+
+    assert sign_jumps(parse(text), ring) == jumps
