@@ -203,6 +203,43 @@ def children(node: Node) -> tuple[Node, ...]:
     return ()
 
 
+def one_sided(node: Node, name: str, side: float) -> Node:
+    """``node`` on the hyperplane name = 0, reached from the side where sign(name) = ``side``.
+
+    Comparing the two sides (±1) tells whether a sign(name) in the expression makes it jump
+    there (5·sign(x) does, x²·sign(x) does not).  Built with the plain constructors: nothing is
+    folded, so the constants stay exact."""
+    if isinstance(node, Var):
+        return Num(0.0) if node.name == name else node
+    if isinstance(node, Call) and isinstance(node.arg, Var) and node.arg.name == name \
+            and node.func in ("sign", "abs"):
+        return Num(side if node.func == "sign" else 0.0)
+    if isinstance(node, Num):
+        return node
+    if isinstance(node, Neg):
+        return Neg(one_sided(node.arg, name, side))
+    if isinstance(node, Call):
+        return Call(node.func, one_sided(node.arg, name, side))
+    if isinstance(node, Pow):
+        return Pow(one_sided(node.base, name, side), node.exponent)
+    if isinstance(node, Add):
+        return Add(tuple(one_sided(t, name, side) for t in node.terms))
+    if isinstance(node, Mul):
+        return Mul(tuple(one_sided(t, name, side) for t in node.factors))
+    return type(node)(one_sided(node.left, name, side), one_sided(node.right, name, side))
+
+
+def sign_arguments(node: Node) -> set[Node]:
+    """The arguments of every sign(...) in ``node`` that depend on a name."""
+    out, stack = set(), [node]
+    while stack:
+        n = stack.pop()
+        if isinstance(n, Call) and n.func == "sign" and free_names(n.arg):
+            out.add(n.arg)
+        stack.extend(children(n))
+    return out
+
+
 def free_names(node: Node) -> frozenset[str]:
     """The variable names ``node`` depends on."""
     out: set[str] = set()

@@ -14,7 +14,7 @@ from __future__ import annotations
 from collections.abc import Iterable, Sequence
 
 from ..certificate import Add, Call, Div, Mul, Neg, Node, Num, Pow, Sub, Var
-from ..certificate.nodes import children, free_names
+from ..certificate.nodes import children, free_names, one_sided, sign_arguments
 from .polynomial import ExactPolynomial
 from .rational import rational
 
@@ -187,27 +187,6 @@ def depends_on(node: Node, name: str) -> bool:
     return name in free_names(node)
 
 
-def _at_zero(node: Node, name: str, side: float) -> Node:
-    """``node`` on the hyperplane name = 0, approached from the ``side`` (±1) of sign(name)."""
-    if isinstance(node, Var):
-        return Num(0.0) if node.name == name else node
-    if isinstance(node, Call) and isinstance(node.arg, Var) and node.arg.name == name \
-            and node.func in ("sign", "abs"):
-        return Num(side if node.func == "sign" else 0.0)
-    if isinstance(node, Num):
-        return node
-    if isinstance(node, (Neg, Call)):
-        inner = _at_zero(node.arg, name, side)
-        return Neg(inner) if isinstance(node, Neg) else Call(node.func, inner)
-    if isinstance(node, Pow):
-        return Pow(_at_zero(node.base, name, side), node.exponent)
-    if isinstance(node, Add):
-        return Add(tuple(_at_zero(t, name, side) for t in node.terms))
-    if isinstance(node, Mul):
-        return Mul(tuple(_at_zero(t, name, side) for t in node.factors))
-    return type(node)(_at_zero(node.left, name, side), _at_zero(node.right, name, side))
-
-
 def sign_jumps(node: Node, ring: LiftedRing) -> list[str]:
     """Arguments of sign(...) across which ``node`` may jump (it is not shown continuous there).
 
@@ -216,17 +195,11 @@ def sign_jumps(node: Node, ring: LiftedRing) -> list[str]:
     across x = 0 is shown by the two one-sided values there being the same polynomial (or the
     same tree); a sign of anything but a single name is not handled and is reported."""
     out = []
-    stack, args = [node], set()
-    while stack:
-        n = stack.pop()
-        if isinstance(n, Call) and n.func == "sign" and free_names(n.arg):
-            args.add(n.arg)
-        stack.extend(children(n))
-    for arg in sorted(args, key=repr):
+    for arg in sorted(sign_arguments(node), key=repr):
         if not isinstance(arg, Var):
             out.append(repr(arg))
             continue
-        plus, minus = _at_zero(node, arg.name, 1.0), _at_zero(node, arg.name, -1.0)
+        plus, minus = one_sided(node, arg.name, 1.0), one_sided(node, arg.name, -1.0)
         try:
             same = ring.polynomial(plus) == ring.polynomial(minus)
         except NotPolynomial:

@@ -8,6 +8,7 @@ Pass criteria (defaults in :class:`VerifyOptions`), all at every sampled point o
     lambda_min(W) >= w_min                                       (1e-9, the format's bound)
     Killing residual of Ed's columns <= killing_tol * max|W|    (1e-9)
     at least one point satisfies domain.constraints
+    no sign(x) makes the dynamics or outputs jump across x = 0      (:mod:`.continuity`)
 
 Sampling is not a proof between the points (an SOS certificate is); it is an independent
 re-check that catches a wrong or corrupted certificate.  Screening (on by default): once a
@@ -29,6 +30,7 @@ import numpy as np
 
 from ..certificate import Certificate, evaluate_many, load_certificate, read_certificate
 from ..certificate.expression import free_names
+from .continuity import sign_jumps
 from .sampling import domain_bounds, sample_batches
 from .theorem1 import Theorem1
 
@@ -300,6 +302,9 @@ def verify_certificate(cert: Certificate | dict | str | os.PathLike,
                        f"{m_min.value:.3e} < -{opts.rel_tol:g}")
     if w_min.value < opts.w_min:
         reasons.append(f"W is not >= {opts.w_min:g} I: smallest eigenvalue {w_min.value:.3e}")
+    for jump in sign_jumps(cert, {n: (float(a), float(b)) for n, a, b in zip(sampled, lo, hi)},
+                           opts.seed):
+        reasons.append(f"the dynamics are not Lipschitz: {jump} (Theorem 1 does not apply)")
     if not kill_rel <= opts.killing_tol:
         reasons.append(f"Ed's columns are not Killing fields of W: residual {killing:.3e} "
                        f"(relative {kill_rel:.1e} > {opts.killing_tol:g})")
