@@ -1,12 +1,17 @@
 """Peyrl–Parrilo re-check of one SOS identity: hand-made Gram matrices with known answers."""
 
+from fractions import Fraction
+
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from sos_sim.certificate import parse_expression
 from sos_sim.exact.identity import IdentityError, check_identity
 from sos_sim.exact.lifting import LiftedRing
-from sos_sim.exact.polynomial import ExactMatrix
+from sos_sim.exact.polynomial import ExactMatrix, ExactPolynomial
+from sos_sim.exact.rational import rational
 
 RING = LiftedRing(["x", "y"], set())
 
@@ -134,3 +139,49 @@ def test_matrix_sos_with_two_blocks():
 def test_an_unknown_variable_meaning_is_an_error():
     with pytest.raises(IdentityError, match="does not have"):
         check_identity(target("1"), record([[1.0]], [[0, 0]]), ["x", "z"], {}, RING, {})
+
+
+# --- property: a random SOS polynomial with a perturbed Gram matrix is proved --------------
+BASIS2 = [[0, 0], [1, 0], [0, 1], [1, 1], [2, 0]]  # 1, x, y, xy, x^2
+
+
+def exact_gram_polynomial(G):
+    """b^T G b for BASIS2 with G an exact rational matrix."""
+    terms = {}
+    for i, ei in enumerate(BASIS2):
+        for j, ej in enumerate(BASIS2):
+            key = (ei[0] + ej[0], ei[1] + ej[1])
+            terms[key] = terms.get(key, 0) + G[i][j]
+    return ExactPolynomial(("x", "y"), {k: v for k, v in terms.items() if v != 0})
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), noise=st.sampled_from([0.0, 1e-12, 1e-9]))
+def test_random_sos_with_a_perturbed_gram_is_proved(seed, noise):
+    rng = np.random.default_rng(seed)
+    K = len(BASIS2)
+    L = rng.integers(-3, 4, size=(K, K))
+    G = L @ L.T + np.eye(K, dtype=int)          # integer, positive definite
+    exact = [[rational(int(v)) for v in row] for row in G]
+    P = ExactMatrix([[exact_gram_polynomial(exact)]])
+    stored = G + noise * rng.standard_normal((K, K))
+    res = check_identity(P, record((stored + stored.T) / 2, BASIS2), ["x", "y"], {}, RING, {})
+    assert res.proved, res.failure
+    assert res.max_adjustment <= 10 * noise + 1e-30
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1))
+def test_a_polynomial_negative_at_a_point_is_never_proved(seed):
+    rng = np.random.default_rng(seed)
+    K = len(BASIS2)
+    L = rng.integers(-3, 4, size=(K, K))
+    G = L @ L.T
+    exact = [[rational(int(v)) for v in row] for row in G]
+    p = exact_gram_polynomial(exact)
+    # subtract more than its value at a random rational point: negative there, so not SOS
+    x, y = (rational(Fraction(int(rng.integers(-3, 4)), 2)) for _ in range(2))
+    value = sum(c * x ** e[0] * y ** e[1] for e, c in p.terms.items())
+    P = ExactMatrix([[p - rational(value + 1)]])
+    res = check_identity(P, record(G.astype(float), BASIS2), ["x", "y"], {}, RING, {})
+    assert not res.proved
