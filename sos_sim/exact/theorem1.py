@@ -73,8 +73,8 @@ def _poly_matrix(pm: PolyMatrix, ring: LiftedRing) -> ExactMatrix:
 class _Jacobians:
     """Exact derivatives of a list of expressions, with parameters for the non-polynomial ones."""
 
-    def __init__(self, ring: LiftedRing, label: str, exprs, params: list[Parameter]):
-        self.ring, self.label, self.exprs, self.params = ring, label, list(exprs), params
+    def __init__(self, ring: LiftedRing, exprs):
+        self.ring, self.exprs = ring, list(exprs)
         self.polys: list[ExactPolynomial | None] = []
         for e in self.exprs:
             try:
@@ -116,7 +116,6 @@ def rebuild(cert: Certificate) -> ExactTheorem1:
                                 f"{jumps} = 0 (sign of a state or input that is not shown "
                                 "continuous): its Jacobian, and Theorem 1, do not apply there")
     params: list[Parameter] = []
-    pending: dict[tuple, Node] = {}
 
     def cell(jac: _Jacobians, i: int, name: str, where: str):
         value = jac.entry(i, name)
@@ -124,13 +123,12 @@ def rebuild(cert: Certificate) -> ExactTheorem1:
             return value
         pname = f"[{where}]"
         params.append(Parameter(pname, value, where))
-        pending[(pname,)] = value
         return pname
 
-    j1 = _Jacobians(ring, "sigma1", s1.dynamics, params)
-    j2 = _Jacobians(ring, "sigma2", s2.dynamics, params)
-    g1 = _Jacobians(ring, "outputs1", s1.outputs, params)
-    g2 = _Jacobians(ring, "outputs2", s2.outputs, params)
+    j1 = _Jacobians(ring, s1.dynamics)
+    j2 = _Jacobians(ring, s2.dynamics)
+    g1 = _Jacobians(ring, s1.outputs)
+    g2 = _Jacobians(ring, s2.outputs)
     # first pass: collect every entry (parameters get their names), then fix the variables
     raw: dict[str, list[list]] = {}
     raw["A"] = [[0] * n for _ in range(n)]
@@ -154,7 +152,7 @@ def rebuild(cert: Certificate) -> ExactTheorem1:
         for k, x in enumerate(s1.states):
             raw["C"][i][k] = cell(g1, i, x, f"dg1[{i}]/d{x}")
         for k, x in enumerate(s2.states):
-            raw["C"][i][n1 + k] = _negate(cell(g2, i, x, f"dg2[{i}]/d{x}"), ring, params)
+            raw["C"][i][n1 + k] = _negate(cell(g2, i, x, f"dg2[{i}]/d{x}"))
     ring = ring.with_parameters([q.name for q in params])
 
     def poly(v) -> ExactPolynomial:
@@ -173,7 +171,7 @@ def rebuild(cert: Certificate) -> ExactTheorem1:
     W = _poly_matrix(cert.W, ring)
     Y = _poly_matrix(cert.Y, ring) if qd else None
     E = None
-    drive = _Jacobians(ring, "driving", [e for row in (s2.driving or ()) for e in row], params)
+    drive = _Jacobians(ring, [e for row in (s2.driving or ()) for e in row])
     if qd:
         E = mat([[0] * qd for _ in range(n1)] +
                 [[_must(drive.value(r * qd + i), f"Ed[{r}][{i}]").over(ring.variables)
@@ -182,7 +180,7 @@ def rebuild(cert: Certificate) -> ExactTheorem1:
     used = W.variables_used()
     W_states = [x for x in prob.states if _w_depends(used, ring, x)]
     f_all = list(s1.dynamics) + list(s2.dynamics)
-    fj = _Jacobians(ring, "f", f_all, params)
+    fj = _Jacobians(ring, f_all)
     X = ExactMatrix.zeros(n, n, ring.variables)
     dW = {}
     for x in W_states:
@@ -233,7 +231,7 @@ def _must(v, what: str) -> ExactPolynomial:
                         "needs it to be one")
 
 
-def _negate(v, ring: LiftedRing, params: list[Parameter]):
+def _negate(v):
     if isinstance(v, ExactPolynomial):
         return -v
     raise NotPolynomial(f"the output Jacobian entry {v} is not polynomial; the exact check "
