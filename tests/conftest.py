@@ -2,6 +2,7 @@
 
 import ast
 import importlib.util
+import subprocess
 import sys
 import types
 from pathlib import Path
@@ -55,10 +56,22 @@ def check(package: str, allowed_own: tuple[str, ...], allowed_top: set[str]) -> 
                     f"{path.name} imports {mod}"
 
 
+def loaded_modules(statement: str, forbidden: tuple[str, ...]) -> list[str]:
+    """Modules starting with ``forbidden`` (or sympy/cvxpy) that ``statement`` loads, in a fresh
+    interpreter."""
+    code = (f"import sys\n{statement}\n"
+            "bad = [m for m in sys.modules if m.split('.')[0] in ('sympy', 'cvxpy') or "
+            f"m.startswith({tuple(forbidden)!r})]\nprint(repr(bad))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT,
+                         check=True)
+    return ast.literal_eval(out.stdout.strip().splitlines()[-1])
+
+
 @pytest.fixture
 def imports():
-    """The import checker (imported_modules, check) of the independence tests."""
-    return types.SimpleNamespace(imported_modules=imported_modules, check=check)
+    """The import checkers (imported_modules, check, loaded_modules) of the independence tests."""
+    return types.SimpleNamespace(imported_modules=imported_modules, check=check,
+                                 loaded_modules=loaded_modules)
 
 
 @pytest.fixture

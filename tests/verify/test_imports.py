@@ -1,7 +1,5 @@
 """The verifier is independent: it imports only sos_sim.certificate, numpy, scipy and the stdlib."""
 
-import subprocess
-import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -24,11 +22,6 @@ def test_the_import_checker_sees_forbidden_imports(tmp_path, imports):
     assert {"sympy", "sos_sim.poly", "sos_sim.systems"} <= set(mods)
 
 
-def test_importing_the_verifier_loads_no_forbidden_module():
-    code = ("import sys, sos_sim.verify, sos_sim.certificate\n"
-            "bad = [m for m in sys.modules if m.split('.')[0] in ('sympy', 'cvxpy') or "
-            "m.startswith(('sos_sim.poly', 'sos_sim.sos', 'sos_sim.similarity', "
-            "'sos_sim.systems'))]\n"
-            "print(bad)\nsys.exit(1 if bad else 0)\n")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
-    assert out.returncode == 0, out.stdout + out.stderr
+def test_importing_the_verifier_loads_no_forbidden_module(imports):
+    assert imports.loaded_modules("import sos_sim.verify, sos_sim.certificate", (
+        "sos_sim.poly", "sos_sim.sos", "sos_sim.similarity", "sos_sim.systems")) == []
