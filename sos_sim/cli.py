@@ -1,4 +1,4 @@
-"""The ``sos-sim`` command line: certify, verify, check, inspect, simulate, sweep.
+"""The ``sos-sim`` command line: certify, verify, check, inspect, simulate, sweep, tradeoff.
 
 Exit codes: 0 success (certified, all passed, condition holds), 1 a negative answer (not
 certified, a certificate failed, the necessary condition fails), 2 an input that cannot be used.
@@ -26,6 +26,7 @@ EXAMPLES = """examples:
   sos-sim certify examples/moore_greitzer_stabilised.toml -o cert.json
   sos-sim verify certificates/*.json                    # exit 1 if any fails
   sos-sim sweep examples/moore_greitzer_stabilised.toml --eta 1e-3:1:7 -o sweep/ --jobs 2
+  sos-sim tradeoff examples/moore_greitzer_stabilised.toml -o curve/
   sos-sim inspect cert.json
   sos-sim simulate cert.json --t-final 10 --plot run.png
 """
@@ -53,7 +54,8 @@ def _load_spec(path: str):
 
 def _certify_options(spec, args) -> dict[str, Any]:
     options = dict(spec.options)
-    for key in ("method", "solver", "W_degree", "Y_degree", "margin", "route", "rate"):
+    for key in ("method", "solver", "W_degree", "Y_degree", "margin", "route", "rate",
+                "time_limit"):
         value = getattr(args, key, None)
         if value is not None:
             options[key] = value
@@ -116,9 +118,9 @@ def _stdout_to_stderr(enabled: bool):
 
 
 def cmd_certify(args) -> int:
-    from .certificate import CertificateError, write_certificate
+    from .certificate import CertificateError
     from .similarity import SimilarityError, certify
-    from .verify import verify_certificate
+    from .similarity.pipeline import accept
 
     spec = _load_spec(args.spec)
     options = _certify_options(spec, args)
@@ -133,48 +135,15 @@ def cmd_certify(args) -> int:
                 result = certify(spec.sigma1, spec.sigma2, spec.domain, **options)
         except (SimilarityError, ValueError) as exc:
             raise InputError(f"{args.spec}: {exc}") from None
-        report = None
-        if result.certified:
-            log.info("independent check of the certificate (sos_sim.verify)")
-            certificate = result.certificate()
-            try:
-                report = verify_certificate(certificate)
-            except CertificateError as exc:
-                raise InputError(f"{args.spec}: certified, but the independent check cannot "
-                                 f"run on the certificate ({exc}); not written") from None
-            log.info("independent check: %s", "passed" if report.passed else "FAILED")
-    payload: dict[str, Any] = {"spec": args.spec, "status": result.status, "summary": result.summary()}
-    if report is None:
-        _emit(args, payload, result.summary())
-        return 1
-    payload["verify"] = report.to_dict()
-    if not report.passed:
-        payload["written"] = None
-        _emit(args, payload, result.summary() + "\nindependent check FAILED, certificate not written: "
-              + report.summary())
-        return 1
-    if args.exact:
-        from .exact import check_exact
-        from .certificate import load_certificate
-
-        log.info("exact re-check of the certificate (sos_sim.exact)")
-        exact = check_exact(load_certificate(certificate))
-        payload["exact"] = exact.to_dict()
-        log.info("exact re-check: %s", "proved" if exact.proved else "NOT proved")
-        if not exact.proved:
-            payload["written"] = None
-            _emit(args, payload, result.summary() + f"\nindependent check: {report.summary()}"
-                  f"\nexact re-check FAILED, certificate not written: {exact.summary()}")
-            return 1
-    try:
-        write_certificate(certificate, args.output)
-    except (CertificateError, OSError) as exc:
-        raise InputError(f"cannot write {args.output}: {exc}") from None
-    payload["written"] = args.output
-    exact_line = "\nexact re-check: proved exactly" if "exact" in payload else ""
-    _emit(args, payload, result.summary() + f"\nindependent check: {report.summary()}"
-          + exact_line + f"\nwritten: {args.output}")
-    return 0
+        if args.exact and result.certified:
+            log.info("exact re-check of the certificate (sos_sim.exact)")
+        try:
+            outcome = accept(result, args.output, exact=args.exact)
+        except (CertificateError, OSError) as exc:
+            raise InputError(f"cannot write {args.output}: {exc}") from None
+    payload = {"spec": args.spec, **outcome.to_dict()}
+    _emit(args, payload, outcome.summary())
+    return 0 if outcome.accepted else 1
 
 
 @contextlib.contextmanager
@@ -310,7 +279,7 @@ def cmd_sweep(args) -> int:
     try:
         with _executor(args) as executor:
             rows = certify_family(args.spec, params, args.output, jobs=args.jobs,
-                                  executor=executor, progress=show)
+                                  executor=executor, progress=show, exact=args.exact)
     except (FamilyError, SpecError) as exc:
         raise InputError(str(exc)) from None
     except OSError as exc:
@@ -329,6 +298,42 @@ def cmd_sweep(args) -> int:
     _emit(args, payload, f"{ok} of {len(rows)} points certified; summary: "
           f"{os.path.join(args.output, 'summary.csv')}" + (f"; plot: {plot}" if plot else ""))
     return 0 if ok == len(rows) else 1
+
+
+def cmd_tradeoff(args) -> int:
+    from .similarity import SimilarityError, trade_off
+
+    spec = _load_spec(args.spec)
+    options = _certify_options(spec, args)
+    fixed = dict(options.pop("fixed", None) or {})
+    fixed.pop("eta", None)
+    options.pop("maximize", None)
+    etas = parse_range("--eta", args.eta, log=True)[1] if args.eta else None
+    if args.points < 2:
+        raise InputError(f"--points must be >= 2, got {args.points}")
+
+    def show(i, total, eta, result):
+        if not args.quiet:
+            value = ", ".join(f"{k} = {v:.4g}" for k, v in result.constants.items()) \
+                if result.certified else result.status
+            print(f"[{i}/{total}] eta = {eta:.4g}: {value}", file=sys.stderr, flush=True)
+
+    with progress(not args.quiet):
+        try:
+            curve = trade_off(spec.sigma1, spec.sigma2, spec.domain, etas, points=args.points,
+                              fixed=fixed, progress=show, **options)
+        except (SimilarityError, ValueError) as exc:
+            raise InputError(f"{args.spec}: {exc}") from None
+    try:
+        paths = curve.write(args.output)
+    except OSError as exc:
+        raise InputError(f"cannot write into {args.output}: {exc}") from None
+    ok = len(curve.certified)
+    payload = {"spec": args.spec, "objective": curve.objective, "eta_found": curve.eta_found,
+               "points": curve.rows(), "certified": ok, "seconds": curve.seconds, **paths}
+    _emit(args, payload, f"{ok} of {len(curve.results)} points certified ({curve.objective} "
+          f"against eta) in {curve.seconds:.1f} s; " + ", ".join(paths.values()))
+    return 0 if ok else 1
 
 
 def cmd_check(args) -> int:
@@ -398,13 +403,39 @@ def _signal(text: str | None):
 
 def cmd_simulate(args) -> int:
     from .simulate import simulate
-    from .simulate.run import DomainWarning
+    from .simulate import DomainWarning, EarlyStopWarning
 
     kwargs = {name: _signal(getattr(args, name)) for name in ("u1", "u2", "d1", "d2")}
+    if getattr(args, "embedding", None) is not None:
+        from .simulate import load_certificate
+        from .simulate.driving import as_embedding
+
+        try:  # the sizes, to name the expected shape (a bad certificate: simulate says so)
+            problem = load_certificate(args.certificate)["problem"]
+            n1, n2 = len(problem["sigma1"]["states"]), len(problem["sigma2"]["states"])
+            shape = f"an n2 x n1 = {n2} x {n1} matrix"
+        except (OSError, ValueError, KeyError, TypeError):
+            n1 = n2 = None
+            shape = "an n2 x n1 matrix"
+        try:
+            value = json.loads(args.embedding)
+        except ValueError as exc:
+            raise InputError(f"--embedding {args.embedding!r}: not valid JSON ({exc}); expected "
+                             f"{shape} as a JSON array of rows, e.g. '[[1,0,0],[0,1,0]]'") from None
+        if n1 is not None:
+            try:
+                value = as_embedding(value, n1, n2, f"--embedding {args.embedding!r}").tolist()
+            except ValueError as exc:
+                raise InputError(str(exc)) from None
+        kwargs["embedding"] = value
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DomainWarning)
+        warnings.simplefilter("ignore", EarlyStopWarning)  # the summary says it
         try:
-            result = simulate(args.certificate, args.t_final, use_driving=not args.no_driving, **kwargs)
+            result = simulate(args.certificate, args.t_final, use_driving=not args.no_driving,
+                              blowup=args.blowup if args.blowup > 0 else None,
+                              max_seconds=args.max_seconds if args.max_seconds > 0 else None,
+                              **kwargs)
         except (ValueError, OSError) as exc:
             raise InputError(f"{args.certificate}: {exc}") from None
     if args.plot:
@@ -440,6 +471,8 @@ def build_parser() -> argparse.ArgumentParser:
                    "(a contraction metric with --rate first, then the constants)")
     p.add_argument("--rate", type=float, help="the contraction rate lambda > 0 of --route "
                    "theorem3 (default 0.1)")
+    p.add_argument("--time-limit", dest="time_limit", type=float, metavar="SECONDS",
+                   help="seconds per solver attempt (default: from the program's size; 0: none)")
     p.add_argument("--verbose", action="store_true", help="show the solver's iterations "
                    "(on stderr with --json)")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
@@ -452,7 +485,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--samples", type=int, help="Sobol points per certificate")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--default-bound", type=float,
-                   help="sample names the domain leaves unbounded in [-B, B] (otherwise refused)")
+                   help="sample names the domain leaves unbounded uniformly in [-B, B] (by "
+                   "default they are drawn from the law the certificate records, N(0, 1))")
     p.add_argument("--jobs", type=int, default=1, help="worker processes (default 1); the "
                    "lines still come in input order")
     p.add_argument("--dask", metavar="ADDRESS", help="run on the dask scheduler at ADDRESS "
@@ -478,7 +512,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--dask", metavar="ADDRESS", help="run the points on the dask scheduler at "
                    "ADDRESS (e.g. tcp://host:8786; needs the dask extra; --jobs is then ignored)")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    p.add_argument("--exact", action="store_true", help="write a point's certificate only if it "
+                   "is also proved in exact arithmetic (as sos-sim verify --exact)")
     p.set_defaults(func=cmd_sweep)
+
+    p = sub.add_parser("tradeoff", help="the bound (gamma + delta + mu) against eta: one "
+                       "verified certificate per point, a CSV/JSON table and a plot")
+    p.add_argument("spec")
+    p.add_argument("-o", "--output", required=True, metavar="DIR",
+                   help="directory for eta=*.json, tradeoff.csv, tradeoff.json, tradeoff.png")
+    p.add_argument("--eta", metavar="lo:hi:count", help="these eta values (log-spaced) "
+                   "instead of a range found around the eta certify chooses")
+    p.add_argument("--points", type=int, default=10, help="points of the found range "
+                   "(default 10)")
+    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    p.set_defaults(func=cmd_tradeoff)
 
     p = sub.add_parser("check", help="the necessary condition (Theorem 2) on sigma1")
     p.add_argument("spec")
@@ -494,7 +542,16 @@ def build_parser() -> argparse.ArgumentParser:
     for name in ("u1", "u2", "d1", "d2"):
         p.add_argument(f"--{name}", help=f"{name}(t): a number or an expression in t, e.g. 'sin(t)'")
     p.add_argument("--no-driving", action="store_true", help="ud = 0 (to compare)")
+    p.add_argument("--blowup", type=float, default=1e6, metavar="NORM",
+                   help="stop when the state norm exceeds NORM (default 1e6; 0: never)")
+    p.add_argument("--max-seconds", type=float, default=60.0, metavar="S",
+                   help="stop the integration after S seconds of wall-clock time (default 60; "
+                   "0: no limit)")
     p.add_argument("--plot", help="write a PNG of both outputs and the error")
+    p.add_argument("--embedding", metavar="JSON",
+                   help="the embedding P of the target x* = (x1, P x1), an n2 x n1 JSON matrix, "
+                   "e.g. '[[1,0,0],[0,1,0]]'; overrides the certificate's (required when it has "
+                   "none and n2 < n1)")
     p.set_defaults(func=cmd_simulate)
 
     for action in sub.choices.values():

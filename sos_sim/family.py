@@ -138,16 +138,19 @@ def _reusable(path: Path, spec: Spec, verify_options) -> dict[str, Any] | None:
 
 
 def run_point(data: dict[str, Any], point: dict[str, float], out_dir: str,
-              verify_options=None) -> dict[str, Any]:
+              verify_options=None, exact: bool = False) -> dict[str, Any]:
     """Certify one grid point and write its certificate; returns its summary row.
 
     Module-level (picklable) so that worker processes can run it.  A point whose certificate
     file already exists, was made for this point's systems, domain and fixed constants and
     passes the verifier is reused (``reused`` True; ``seconds`` is then the re-check's time).
+    New certificates are written through :func:`sos_sim.similarity.pipeline.accept` (the
+    verifier, and the exact re-check with ``exact``), as ``sos-sim certify`` writes them.
     """
-    from .certificate import CertificateError, write_certificate
+    from .certificate import CertificateError
     from .similarity import SimilarityError, certify
-    from .verify import VerificationError, verify_certificate
+    from .similarity.pipeline import accept
+    from .verify import VerificationError
 
     t0 = time.perf_counter()
     name = point_name(point)
@@ -164,13 +167,15 @@ def run_point(data: dict[str, Any], point: dict[str, float], out_dir: str,
         row.update({k: (float(v) if math.isfinite(v) else None) for k, v in result.constants.items()},
                    status=result.status)
         if result.certified:
-            cert = result.certificate()
-            report = verify_certificate(cert, verify_options)
-            if report.passed:
-                write_certificate(cert, path)
+            outcome = accept(result, path, verify_options=verify_options, exact=exact)
+            if outcome.accepted:
                 row["file"] = name
+            elif outcome.exact is not None and not outcome.exact.proved:
+                row.update(status="exact_failed", error=outcome.refused)
             else:
-                row.update(status="verify_failed", error=report.summary())
+                row.update(status="verify_failed", error=outcome.refused)
+        elif result.diagnosis:
+            row["error"] = result.diagnosis.splitlines()[0][:500]
     except (SpecError, SimilarityError, ValueError, CertificateError, VerificationError,
             OSError) as exc:
         row.update(status="error", error=f"{type(exc).__name__}: {exc}")
@@ -215,12 +220,14 @@ def _executor(jobs: int) -> ProcessPoolExecutor:
 def certify_family(spec: Spec | Mapping[str, Any] | str | os.PathLike,
                    params: Mapping[str, Sequence[float]], out_dir: str | os.PathLike,
                    jobs: int = 1, *, executor: Executor | None = None,
-                   verify_options=None, progress: ProgressFn | None = None) -> list[dict[str, Any]]:
+                   verify_options=None, progress: ProgressFn | None = None,
+                   exact: bool = False) -> list[dict[str, Any]]:
     """Certify ``spec`` at every point of the grid ``params`` and write the certificates.
 
     Returns the summary table in grid order: one dict per point with the swept values, status
-    ("certified", "infeasible", "solver_failed", "grid_feasible", "verify_failed", "error"),
-    gamma/delta/mu/eta, seconds, file ("" when nothing was written), reused, error.
+    ("certified", "infeasible", "solver_failed", "grid_feasible", "verify_failed",
+    "exact_failed", "error"), gamma/delta/mu/eta, seconds, file ("" when nothing was written),
+    reused, error.  ``exact``: a certificate is written only if the exact re-check proves it too.
     ``progress(row, done, total)`` is called after each point.  ``executor`` (e.g. a dask
     ``Client.get_executor()``) overrides ``jobs``.  Raises :class:`FamilyError` or
     :class:`~sos_sim.spec.SpecError` before any work when the sweep cannot be run.
@@ -248,13 +255,13 @@ def certify_family(spec: Spec | Mapping[str, Any] | str | os.PathLike,
 
     if executor is None and jobs == 1:
         for i, p in enumerate(points):
-            finished(i, run_point(data, p, str(out), verify_options))
+            finished(i, run_point(data, p, str(out), verify_options, exact))
         return [r for r in rows if r is not None]
     own = executor is None
     pool = _executor(jobs) if own else executor
     try:
-        futures: dict[Future, int] = {pool.submit(run_point, data, p, str(out), verify_options): i
-                                      for i, p in enumerate(points)}
+        futures: dict[Future, int] = {pool.submit(run_point, data, p, str(out), verify_options,
+                                                  exact): i for i, p in enumerate(points)}
         for fut in as_completed(futures):
             finished(futures[fut], fut.result())
     finally:

@@ -3,9 +3,10 @@
     [sigma1]   states, inputs, disturbances, parameters, dynamics, outputs, name
     [sigma2]   the same, plus driving (n2 × qd matrix of expressions)
     [domain]   box = { name = [lo, hi] }, constraints = ["g(x) >= 0" written as "g(x)"]
-    [certify]  method, solver, W_degree, Y_degree, W_variables, Y_variables, fixed, minimize,
-               margin, embedding, route ("theorem1" | "theorem3"), rate (λ of route "theorem3"),
-               interior (back-off of an optimum before the re-solve for the exact check)
+    [certify]  every keyword of :func:`~sos_sim.similarity.certify.certify` (the fields of
+               :class:`~sos_sim.similarity.options.CertifyOptions`): method, solver, W_degree,
+               Y_degree, fixed, minimize, maximize = "eta", route, rate, time_limit, verify, ...
+               conditioning takes its string forms ("auto", "none"), embedding a list of rows
 
 Expressions are strings parsed by the whitelist parser of :mod:`sos_sim.systems.parse`; the file
 itself is read with :mod:`tomllib`.  Unknown tables or keys are errors (typos must not pass
@@ -14,19 +15,18 @@ silently), each naming the field and the nearest known name.
 
 from __future__ import annotations
 
-import difflib
 import os
 import tomllib
 from dataclasses import dataclass, field
 from typing import Any
 
+from .similarity.options import CertifyOptions, OptionsError, unknown_key
 from .systems import Domain, System, SystemsError
 
 MAX_SPEC_BYTES = 5_000_000
 SYSTEM_KEYS = {"name", "states", "inputs", "disturbances", "parameters", "dynamics", "outputs", "driving"}
 DOMAIN_KEYS = {"box", "constraints"}
-CERTIFY_KEYS = {"method", "solver", "W_degree", "Y_degree", "W_variables", "Y_variables", "fixed",
-                "minimize", "margin", "embedding", "route", "rate", "interior"}
+CERTIFY_KEYS = frozenset(CertifyOptions.field_names())  # one source: certify's keywords
 TABLES = {"sigma1": SYSTEM_KEYS, "sigma2": SYSTEM_KEYS, "domain": DOMAIN_KEYS, "certify": CERTIFY_KEYS}
 
 
@@ -48,9 +48,7 @@ class Spec:
 def _unknown(where: str, keys, allowed) -> None:
     for key in keys:
         if key not in allowed:
-            close = difflib.get_close_matches(key, sorted(allowed), n=1)
-            hint = f"; did you mean {close[0]!r}?" if close else f"; known: {', '.join(sorted(allowed))}"
-            raise SpecError(f"{where}: unknown key {key!r}{hint}")
+            raise SpecError(unknown_key(where, key, allowed))
 
 
 def parse_spec(data: dict, where: str = "spec") -> Spec:
@@ -74,11 +72,22 @@ def parse_spec(data: dict, where: str = "spec") -> Spec:
         domain = Domain.from_dict(data["domain"])
     except SystemsError as exc:
         raise SpecError(f"{where}: [domain]: {exc}") from None
-    options = dict(data.get("certify", {}))
-    if not isinstance(data.get("certify", {}), dict):
+    return Spec(systems[0], systems[1], domain, _certify_options(data.get("certify", {}), where))
+
+
+def _certify_options(table: Any, where: str) -> dict[str, Any]:
+    """The ``[certify]`` table as given, once its names and value types are checked.
+
+    The table itself is kept (not the options object) because the CLI passes it to certify
+    as keywords: only what the file gave, so certify's own defaults apply to the rest.
+    """
+    if not isinstance(table, dict):
         raise SpecError(f"{where}: [certify] must be a table")
-    _unknown(f"{where}: [certify]", options.keys(), CERTIFY_KEYS)
-    return Spec(systems[0], systems[1], domain, options)
+    try:
+        CertifyOptions.from_mapping(table, where=f"{where}: [certify]")
+    except OptionsError as exc:
+        raise SpecError(str(exc)) from None
+    return dict(table)
 
 
 def load_spec(path: str | os.PathLike) -> Spec:

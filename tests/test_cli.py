@@ -212,3 +212,11 @@ def test_certify_route_theorem3_from_the_command_line(tmp_path, capsys):
     assert method["route"] == "theorem3" and method["rate"] == 0.2
     assert main(["certify", str(spec), "-o", str(cert), "--rate", "-1"]) == 2
     assert "rate must be a finite number > 0" in capsys.readouterr().err
+
+
+def test_simulate_stops_a_run_at_its_wall_clock_limit_and_says_so(capsys):
+    cert = ROOT / "certificates" / "moore_greitzer_stabilised.json"
+    assert main(["simulate", str(cert), "--t-final", "1e5", "--u1", "sin(t)",
+                 "--max-seconds", "0.2"]) == 0
+    out = capsys.readouterr().out
+    assert "STOPPED EARLY" in out and "wall-clock limit of 0.2 s" in out

@@ -1,6 +1,9 @@
+import dataclasses
+
 import pytest
 
-from sos_sim.spec import SpecError, load_spec, parse_spec
+from sos_sim.similarity import CertifyOptions
+from sos_sim.spec import CERTIFY_KEYS, SpecError, load_spec, parse_spec
 
 GOOD = """
 [sigma1]
@@ -68,3 +71,33 @@ def test_route_and_rate_are_certify_options(tmp_path):
     assert spec.options["route"] == "theorem3" and spec.options["rate"] == 0.5
     with pytest.raises(SpecError, match=r"\[certify\]: unknown key 'rates'; did you mean 'rate'"):
         load_spec(write(tmp_path, GOOD + "rates = 0.5\n"))
+
+
+def test_maximize_eta_at_fixed_gamma_delta_mu_is_a_spec_option(tmp_path):
+    text = GOOD.replace("fixed = { gamma = 0.1, delta = 0.1, mu = 0.1, eta = 1.0 }",
+                        'maximize = "eta"\nfixed = { gamma = 0.1, delta = 0.2, mu = 0.3 }')
+    spec = load_spec(write(tmp_path, text))
+    assert spec.options["maximize"] == "eta"
+    assert spec.options["fixed"] == {"gamma": 0.1, "delta": 0.2, "mu": 0.3}
+
+
+def test_a_typo_in_a_certify_key_suggests_the_right_one(tmp_path):
+    with pytest.raises(SpecError, match=r"\[certify\]: unknown key 'maximise'; did you mean "
+                                        r"'maximize'"):
+        load_spec(write(tmp_path, GOOD + 'maximise = "eta"\n'))
+
+
+def test_a_quoted_degree_names_the_field_and_the_fix(tmp_path):
+    with pytest.raises(SpecError, match=r"spec.toml: \[certify\] W_degree: must be an integer, "
+                                        r"got '2' \(str\); write W_degree = 2 without the quotes"):
+        load_spec(write(tmp_path, GOOD + 'W_degree = "2"\n'))
+
+
+def test_every_certify_option_is_a_spec_key(tmp_path):
+    fields = dataclasses.fields(CertifyOptions)
+    assert CERTIFY_KEYS == {f.name for f in fields}
+    body = GOOD.split("[certify]")[0] + "[certify]\n"
+    body += "".join(f"{f.name} = {f.metadata['example']}\n" for f in fields)
+    spec = load_spec(write(tmp_path, body))
+    assert list(spec.options) == [f.name for f in fields]
+    assert spec.options["conditioning"] == "auto" and spec.options["verify"] is True

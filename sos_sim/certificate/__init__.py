@@ -7,6 +7,7 @@ This package never imports sympy or the modelling layers, so that the independen
     write_certificate(cert_or_dict, path)        parse_expression(text, names) -> Node
 """
 
+from .acceptance import TOLERANCES, UNBOUNDED_LAW, Tolerances, UnboundedLaw
 from .errors import (CertificateError, CertificateExpressionError, CertificateFileError,
                      CertificateSchemaError)
 from .expression import (Add, Call, Div, Mul, Neg, Node, Num, Pow, Sub, Var, differentiate,
@@ -18,6 +19,7 @@ from .model import (Certificate, Constants, Domain, MatrixVariable, PolyMatrix, 
 from .schema import FORMAT, VERSION, validate_certificate
 
 __all__ = [
+    "TOLERANCES", "UNBOUNDED_LAW", "Tolerances", "UnboundedLaw",
     "CertificateError", "CertificateExpressionError", "CertificateFileError",
     "CertificateSchemaError",
     "Add", "Call", "Div", "Mul", "Neg", "Node", "Num", "Pow", "Sub", "Var", "differentiate",

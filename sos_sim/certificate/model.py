@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from .acceptance import UNBOUNDED_LAW, UnboundedLaw
 from .expression import Node
 
 
@@ -33,10 +34,12 @@ class SystemSpec:
 
 @dataclass(frozen=True, eq=False)
 class Domain:
-    """``box``: name -> (low, high); ``constraints``: expressions g with the meaning g >= 0."""
+    """``box``: name -> (low, high); ``constraints``: expressions g with the meaning g >= 0;
+    ``unbounded``: how checkers sample the names the box leaves unbounded."""
 
     box: dict[str, tuple[float, float]]
     constraints: tuple[Node, ...] = ()
+    unbounded: UnboundedLaw = UNBOUNDED_LAW
 
 
 @dataclass(frozen=True, eq=False)

@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from .acceptance import UNBOUNDED_LAW, UnboundedLaw
 from .errors import CertificateExpressionError, CertificateSchemaError, short
 from .expression import MAX_EXPONENT, Call, Node, Var, is_valid_name, parse_expression
 from .model import (Certificate, Constants, Domain, MatrixVariable, PolyMatrix, Problem,
@@ -177,8 +178,23 @@ def _domain(value: Any, path: str, names: set[str], params: dict[str, float]) ->
             raise CertificateSchemaError(where, "low <= high", f"[{lo!r}, {hi!r}]")
         box[key] = (lo, hi)
     cons = _list(_field(obj, "constraints", path, []), f"{path}.constraints")
+    law = _unbounded(_field(obj, "unbounded", path, None), f"{path}.unbounded")
     return Domain(box, tuple(_expression(g, f"{path}.constraints[{i}]", names, params)
-                             for i, g in enumerate(cons)))
+                             for i, g in enumerate(cons)), law)
+
+
+def _unbounded(value: Any, path: str) -> UnboundedLaw:
+    """The sampling law of unbounded names (absent: :data:`UNBOUNDED_LAW`)."""
+    if value is None:
+        return UNBOUNDED_LAW
+    obj = _object(value, path)
+    law = _field(obj, "law", path)
+    if law != "normal":
+        raise CertificateSchemaError(f"{path}.law", '"normal" (the only law of format v1)', law)
+    scale = _number(_field(obj, "scale", path), f"{path}.scale")
+    if not scale > 0:
+        raise CertificateSchemaError(f"{path}.scale", "a standard deviation > 0", scale)
+    return UnboundedLaw(law, scale)
 
 
 def _variable(value: Any, path: str, states: set[str]) -> MatrixVariable:
@@ -270,11 +286,9 @@ def validate_certificate(data: Any) -> Certificate:
     domain = _domain(_field(problem, "domain", "$.problem"), "$.problem.domain", set(seen),
                      shared)
     n1, n2 = len(s1.states), len(s2.states)
+    # Optional always: the claim (Theorem 1's LMI) does not involve P; only the driving input
+    # and the bound b do, and whoever evaluates those (simulate) asks for P when it is missing.
     emb = _field(problem, "embedding", "$.problem", None)
-    if emb is None and n1 != n2:
-        raise CertificateSchemaError("$.problem.embedding", f"an {n2} x {n1} matrix (required "
-                                     "when the systems have different numbers of states)",
-                                     _MISSING)
     embedding = None if emb is None else _matrix(emb, "$.problem.embedding", n2, n1)
     prob = Problem(s1, s2, domain, embedding)
 

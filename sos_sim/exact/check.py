@@ -24,7 +24,7 @@ import time
 from dataclasses import dataclass, field
 from typing import Any
 
-from ..certificate import Certificate, parse_expression, read_certificate
+from ..certificate import TOLERANCES, Certificate, parse_expression, read_certificate
 from .identity import DEFAULT_BITS, IdentityError, check_identity
 from .intervals import IntervalError, contains, enclose
 from .ldl import prove_psd
@@ -33,7 +33,7 @@ from .polynomial import ExactMatrix
 from .rational import BACKEND, as_float, rational
 from .theorem1 import ExactTheorem1, rebuild
 
-W_MIN = "1e-9"  # the format's bound W ⪰ 1e-9·I, as exact decimal text
+W_MIN = repr(TOLERANCES.w_min)  # the format's bound W ⪰ w_min·I, as exact decimal text
 
 
 @dataclass

@@ -5,7 +5,8 @@
 1. every g_i is non-negative on the domain (outward-rounded intervals, or it is one of the
    domain's own constraints) and every h_j vanishes there (it reduces to 0 modulo sin² + cos² = 1);
 2. the multipliers' Gram matrices and Λ_j are rounded to rationals; the σ_i must be PSD exactly;
-3. G is rounded, then projected orthogonally onto the affine space of Gram matrices that make
+3. basis monomials whose Gram diagonal is (numerically) zero are dropped (facial reduction),
+   G is rounded, then projected orthogonally onto the affine space of Gram matrices that make
    the identity hold exactly: each coefficient (entry a, c, monomial γ) of
    R = P − Σ g_i σ_i − Σ h_j Λ_j is matched by spreading its residual evenly over the Gram entries
    (I, J) with blocks (a, c) and α_I + α_J = γ (these sets are disjoint, so the projection is
@@ -81,6 +82,25 @@ def _psd_rounded(values, bits: int):
         G = (V * np.maximum(w, tau)) @ V.T
         G = 0.5 * (G + G.T)
     return _round(G.tolist(), bits), moved
+
+
+FACE_TOLERANCE = 1e-10
+
+
+def _face(values) -> list[int]:
+    """Indices of the Gram basis to keep: those whose diagonal exceeds FACE_TOLERANCE · max.
+
+    A PSD Gram matrix with a zero diagonal entry has that whole row zero: its monomial cannot
+    appear in the SOS, and the solver leaves it at about 1e-13 when the program's structure
+    forces it to zero (an unbounded state whose square no other entry can balance).  Rounding
+    then cannot make such a matrix PSD, so the monomial is dropped (facial reduction).  Any PSD
+    Gram matrix over fewer monomials is still a proof; if the identity needs a dropped monomial
+    the span test below fails, so the step is sound either way.
+    """
+    diag = [float(values[i][i]) for i in range(len(values))]
+    top = max((abs(d) for d in diag), default=0.0)
+    return [i for i, d in enumerate(diag) if d > FACE_TOLERANCE * top] if top > 0 else \
+        list(range(len(values)))
 
 
 def _round(values, bits: int):
@@ -258,10 +278,18 @@ def check_identity(target: ExactMatrix, record: Mapping, variables: Sequence[str
         R = R - lam.map(lambda e, h=h_poly: e * h)
     blocks, exps = _basis(tr, record["gram"]["basis"])
     K = len(blocks)
-    out.gram_size = K
-    G = _round(record["gram"]["matrix"], bits)
-    if len(G) != K or any(len(row) != K for row in G):
+    raw = record["gram"]["matrix"]
+    if len(raw) != K or any(len(row) != K for row in raw):
         raise IdentityError(f"{label}: the Gram matrix is not {K} x {K}")
+    keep = _face(raw)
+    if len(keep) < K:
+        out.notes.append(f"{K - len(keep)} basis monomial(s) with a zero diagonal dropped "
+                         "(facial reduction)")
+        blocks, exps = [blocks[i] for i in keep], [exps[i] for i in keep]
+        raw = [[raw[i][j] for j in keep] for i in keep]
+        K = len(keep)
+    out.gram_size = K
+    G = _round(raw, bits)
     for I in range(K):  # exact symmetry, from the upper triangle
         for J in range(I):
             G[I][J] = G[J][I]

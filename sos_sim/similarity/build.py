@@ -124,7 +124,7 @@ def decision_constants(prog: SOSProgram, spec: ObjectiveSpec,
             values[k] = scalars[k]
         else:
             values[k] = spec.fixed[k]
-    if spec.maximize_eta:
+    if spec.eta_free:
         scalars["rho"] = prog.new_scalar("rho")
         prog.add_inequality(scalars["rho"], name="rho >= 0")
         rho = scalars["rho"]
@@ -132,6 +132,8 @@ def decision_constants(prog: SOSProgram, spec: ObjectiveSpec,
         rho = rho_scale / spec.fixed["eta"]
     if spec.weights:
         terms = [w * scalars[k] for k, w in spec.weights.items()]
+        if spec.rho_weight > 0:
+            terms.append((spec.rho_weight / rho_scale) * rho)
         obj = terms[0]
         for t in terms[1:]:
             obj = obj + t

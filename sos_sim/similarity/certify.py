@@ -29,7 +29,7 @@ from .check import sampled_check
 from .errors import KILLING_MOVED, NOT_A_STATE, KillingError, MethodError, SimilarityError
 from .identity import IdentityTooLarge, identity_record
 from .necessary import NecessaryResult, check_necessary
-from .objective import FLOOR, ObjectiveSpec, objective_spec
+from .objective import FLOOR, ObjectiveSpec, objective_spec, readable_eta
 from .problem import polynomial_data
 from .lmi import Congruence
 from .result import NOT_A_PROOF, SimilarityResult
@@ -133,8 +133,9 @@ def _logs_outcome(func):
 
 
 @_logs_outcome
-def certify(sigma1: System, sigma2: System, domain: Domain | None = None, W_degree: int = 0,
-            Y_degree: int = 0, Y_variables=None, method: str = "sos", minimize=None,
+def certify(sigma1: System, sigma2: System, domain: Domain | None = None,
+            W_degree: int | None = None, Y_degree: int | None = None, Y_variables=None,
+            method: str = "sos", minimize=None,
             fixed=None, embedding=None, margin: float = 1e-6, solver: str = "auto", *,
             W_variables=None, maximize=None, grid=7, vertices: bool = True,
             schur: bool = True, precheck: bool = True, check_points: int = 2000,
@@ -142,19 +143,24 @@ def certify(sigma1: System, sigma2: System, domain: Domain | None = None, W_degr
             conditioning="auto", search: str = "auto",
             solve_options: dict | None = None, route: str = "theorem1",
             rate: float | None = None, store_identity: bool = True,
-            interior: float = 1e-3) -> SimilarityResult:
+            interior: float = 1e-3, verify: bool = True,
+            time_limit: float | None = None, budget: float | None = None) -> SimilarityResult:
     """Search a certificate of Theorem 1 that Σ2 is (Te, γ, δ)-similar to Σ1 on ``domain``.
 
     Parameters
     ----------
-    W_degree, W_variables : the metric W(x): constant by default; otherwise a polynomial of that
-        degree in the charts of ``W_variables`` (states that no constant column of Ed moves).
+    W_degree, W_variables : the metric W(x): constant by default (None: 0, or chosen by the
+        escalation of method "auto"); otherwise a polynomial of that degree in the charts of
+        ``W_variables`` (states that no constant column of Ed moves).
     Y_degree, Y_variables : the multiplier Y(x) (qd × n), likewise; a state used through sin/cos
         is represented by (sin, cos) with c² eliminated.
     method : "sos" (proof on the whole domain, exact vertices used where M is multi-affine),
         "vertex" (only vertices: exact when nothing else remains), "grid" (the paper's method:
         one LMI per grid point, NOT a proof; ``grid`` = points per axis or a dict), "auto"
-        (vertex when it suffices, else sos).
+        (vertex when it suffices, else sos; with neither degree given, the classes of
+        :data:`LADDER` are tried cheapest first, W and Y constant, then Y of degree 2, then W
+        of degree 2 too, until one is certified or ``budget`` seconds (default
+        :data:`DEFAULT_BUDGET`) are spent; each rung is in ``details["escalation"]``).
     minimize, maximize, fixed : see :mod:`sos_sim.similarity.objective`; η is never left free.
     margin : M − margin·I and W − margin·I are required to be PSD (recorded).
     schur : eliminate the constant Q block by a Schur complement when γ, δ, μ are fixed.
@@ -183,14 +189,34 @@ def certify(sigma1: System, sigma2: System, domain: Domain | None = None, W_degr
         interior point at constants worse by this fraction.  0 keeps the optimum.  (Programs
         with SOS constraints only: constant LMIs hold with the margin at an optimum too, and
         the exact check needs no Gram matrix for them.  On route theorem3 stage 2 is re-solved.)
+    time_limit : seconds per solver attempt (None: the SOS engine's default from the program's
+        size, see :func:`sos_sim.sos.solve.default_time_limit`; 0 = no limit).  An attempt that
+        hits it is reported ("time_limit" in the attempts) and the fallback goes on.
+    verify : run the independent verifier (:func:`sos_sim.verify.verify_certificate`, default
+        options, the same check as ``sos-sim verify``) on the certificate before answering
+        "certified"; a rejected certificate is "solver_failed".  The report is kept in
+        ``result.verification`` and reused when the result is written.  False skips it (the
+        answer then rests on the sampled re-check alone, and writing the result still verifies).
     """
     t0 = time.perf_counter()
     if method not in METHODS:
         raise MethodError(f"method must be one of {METHODS}, got {method!r}")
+    if method == "auto" and W_degree is None and Y_degree is None:
+        options = {k: v for k, v in locals().items()
+                   if k not in ("sigma1", "sigma2", "domain", "W_degree", "Y_degree", "budget",
+                                "t0")}
+        return _escalate(sigma1, sigma2, domain, budget, options)
+    W_degree, Y_degree = W_degree or 0, Y_degree or 0
     if not (isinstance(margin, (int, float)) and np.isfinite(margin) and margin > 0):
         raise SimilarityError(f"margin must be a finite number > 0, got {margin!r}")
     if not (isinstance(interior, (int, float)) and 0 <= interior < 1):
         raise SimilarityError(f"interior must be a number in [0, 1), got {interior!r}")
+    if time_limit is not None and not (isinstance(time_limit, (int, float))
+                                       and not isinstance(time_limit, bool) and time_limit >= 0):
+        raise SimilarityError(f"time_limit must be a number of seconds >= 0 (0: none), got "
+                              f"{time_limit!r}")
+    if time_limit is not None:
+        solve_options = {**(solve_options or {}), "time_limit": float(time_limit)}
     rate, rate_note = route_rate(route, rate)
     domain = domain if domain is not None else Domain()
     spec = objective_spec(fixed, minimize, maximize)
@@ -205,6 +231,9 @@ def certify(sigma1: System, sigma2: System, domain: Domain | None = None, W_degr
     Y_states = _y_states(comp, Y_degree, Y_variables, notes)
     if comp.embedding_default and sigma1.n != sigma2.n:
         notes.append(f"embedding P = [I; 0] ({sigma2.n} x {sigma1.n}) for x* = (x1, P x1)")
+    elif comp.embedding is None:
+        notes.append(f"no embedding P ({sigma2.n} x {sigma1.n}): the claim does not need one; "
+                     "simulating the driving input does (sos-sim simulate --embedding)")
     timings: dict[str, float] = {}
     base = dict(composite=comp, domain=domain, margin=float(margin), notes=notes,
                 timings=timings)
@@ -266,20 +295,27 @@ def certify(sigma1: System, sigma2: System, domain: Domain | None = None, W_degr
             return build_symbolic(comp, pd, sp_, W_states, W_degree, Y_states, Y_degree, margin,
                                   modes, schur, cong, form)
     timings["setup"] = time.perf_counter() - t1
+    first = spec.eta_search() if spec.choose_eta else spec
     if route == "theorem3":
-        out = two_stage(make, spec, rate, conditioning, search, solver, solve_options or {},
+        out = two_stage(make, first, rate, conditioning, search, solver, solve_options or {},
                         comp, domain, notes, timings)
         if out.failed:
             return stage1_failure(out, sigma1, domain, method, W_degree, base, t0)
         built, res, cong, used, log = out.stage2
         make = out.make2
     else:
-        built, res, cong, used, log = solve_with_strategy(make, spec, conditioning, search,
+        built, res, cong, used, log = solve_with_strategy(make, first, conditioning, search,
                                                           solver, solve_options or {}, comp,
                                                           domain)
+    if spec.choose_eta and res.solved:
+        spec, (built, res, cong, used, log) = _at_chosen_eta(
+            make, spec, built, res, cong, used, log, conditioning, solver, solve_options or {},
+            comp, domain, notes)
+    elif spec.choose_eta:
+        spec = first
     timings["build"] = log.pop("build")
     timings["solve"] = log.pop("solve")
-    if interior and method != "grid" and res.solved and (spec.weights or spec.maximize_eta) \
+    if interior and method != "grid" and res.solved and used.free \
             and built.program.sos_constraints:
         built, res, cong, used = _interior(make, built, res, cong, used, interior, conditioning,
                                            solver, solve_options or {}, comp, domain, notes,
@@ -288,11 +324,92 @@ def certify(sigma1: System, sigma2: System, domain: Domain | None = None, W_degr
         choice = log.pop("solver_choice")
         solver = choice["solver"]
         notes.append(f"solver 'auto' chose {solver!r}: {choice['reason']}")
+    if "eta_search" in log:
+        built.details["eta_search"] = log.pop("eta_search")
     built.details["bisection" if log.get("mode") == "bisection" else "conditioning"] = log
     if "note" in log:
         notes.append(log["note"])
-    return _finish(res, built, cong, method, spec, used, sigma1, domain, W_degree, Y_degree,
-                   check_points, seed, solver, base, t0, store_identity)
+    result = _finish(res, built, cong, method, spec, used, sigma1, domain, W_degree, Y_degree,
+                     check_points, seed, solver, base, t0, store_identity)
+    return _independent_check(result, solver) if verify and result.certified else result
+
+
+def _independent_check(result: SimilarityResult, solver: str) -> SimilarityResult:
+    """The independent verifier on the result's certificate: "certified" only if it passes."""
+    from ..certificate import CertificateError
+    from ..verify import VerificationError, verify_certificate
+
+    t = time.perf_counter()
+    _log.info("independent check of the certificate (sos_sim.verify)")
+    try:
+        report = verify_certificate(result.certificate())
+    except (CertificateError, VerificationError) as exc:
+        result.status = "solver_failed"
+        result.diagnosis = ("The solver's answer passed the sampled re-check, but the independent "
+                            f"verifier cannot read its certificate: {exc}")
+        return result
+    result.verification = report
+    result.timings["verify"] = time.perf_counter() - t
+    result.timings["total"] = result.timings.get("total", 0.0) + result.timings["verify"]
+    _log.info("independent check: %s in %.2f s", "passed" if report.passed else "FAILED",
+              result.timings["verify"])
+    if not report.passed:
+        result.status = "solver_failed"
+        result.diagnosis = ("The solver reported optimal and the sampled re-check passed, but the "
+                            f"independent verifier rejected the certificate: {report.summary()}. "
+                            "The solution is not trusted; " + _retry_hint(solver) + ".")
+    return result
+
+
+LADDER = ((0, 0), (0, 2), (2, 2))
+DEFAULT_BUDGET = 300.0
+
+
+def _escalate(sigma1, sigma2, domain, budget, options) -> SimilarityResult:
+    """method "auto" with no degrees: the classes of LADDER, cheapest first, within ``budget``."""
+    budget = DEFAULT_BUDGET if budget is None else float(budget)
+    t0 = time.perf_counter()
+    rungs: list[dict] = []
+    result = None
+    for W_degree, Y_degree in LADDER:
+        spent = time.perf_counter() - t0
+        if result is not None and spent >= budget:
+            rungs.append({"W_degree": W_degree, "Y_degree": Y_degree,
+                          "status": "not tried (budget spent)"})
+            break
+        _log.info("degree escalation: W degree %d, Y degree %d", W_degree, Y_degree)
+        result = certify.__wrapped__(sigma1, sigma2, domain, W_degree=W_degree,
+                                     Y_degree=Y_degree, **options)
+        rungs.append({"W_degree": W_degree, "Y_degree": Y_degree, "status": result.status,
+                      "seconds": round(time.perf_counter() - t0 - spent, 3)})
+        refused = result.necessary is not None and result.necessary.fails
+        if result.certified or refused or result.status == "grid_feasible":
+            break
+    result.details["escalation"] = rungs
+    result.notes.insert(0, "method 'auto' with no degrees: tried " + "; ".join(
+        f"W degree {r['W_degree']}, Y degree {r['Y_degree']}: {r['status']}" for r in rungs))
+    result.timings["total"] = time.perf_counter() - t0
+    return result
+
+
+def _at_chosen_eta(make, spec: ObjectiveSpec, built, res, cong, used, log, conditioning, solver,
+                   options, comp, domain, notes):
+    """The final program of ``choose_eta`` (see :mod:`.objective`): η of the solved first
+    program (objective + 1/η), rounded down to one significant digit, then fixed."""
+    found = _optimised_constants(res, built, cong, used)
+    eta = readable_eta(found["eta"])
+    reason = (f"chosen by a first program, {spec.eta_search().describe()}: eta = "
+              f"{found['eta']:.4g}, rounded down")
+    final = spec.at_eta(eta, reason)
+    _log.info("eta chosen: %g (the first program's %.4g, rounded down)", eta, found["eta"])
+    notes.append(f"eta = {eta:g} was {reason}; sos-sim tradeoff shows other choices")
+    out = solve_with_strategy(make, final, cong if cong is not None else conditioning, "direct",
+                              solver, options, comp, domain)
+    for key in ("build", "solve"):
+        out[4][key] += log.get(key, 0.0)
+    out[4]["eta_search"] = {"objective": spec.eta_search().describe(), "eta": found["eta"],
+                            "attempts": log.get("attempts", [])}
+    return final, out
 
 
 def _optimised_constants(res, built, cong, used) -> dict[str, float]:
@@ -369,6 +486,7 @@ def _finish(res, built: Built, cong: Congruence | None, method, spec, used, sigm
             store_identity: bool = True) -> SimilarityResult:
     timings, notes = base["timings"], base["notes"]
     details = dict(built.details)
+    details["objective"] = spec.describe()
     details["solver_status"] = res.solver_status
     details["attempts"] = [f"{a.solver}/{a.scaling}: {a.status} ({a.solver_status})"
                            for a in res.attempts]
@@ -387,8 +505,16 @@ def _finish(res, built: Built, cong: Congruence | None, method, spec, used, sigm
         timings["total"] = time.perf_counter() - t0
         stage = ("Stage 2 of the Theorem 3 route (W, Y fixed from stage 1 up to a scale): "
                  if route == "theorem3" else "")
-        text = (f"{stage}The Theorem 1 program ({method}, {details.get('n_lmis')} LMI(s) of "
-                f"size {details.get('lmi_size')}, {spec.describe()}) ended {res.status} "
+        nowhere = ""
+        if status == "infeasible" and spec.eta_free and spec.weights:
+            degrees = f"W of degree {W_degree}, Y of degree {Y_degree}"
+            nowhere = (f"Not certified: no certificate exists in the searched class (method "
+                       f"{method}, {degrees}, this domain) at any values of "
+                       f"{', '.join(spec.free)}"
+                       + (f" (with {', '.join(f'{k} = {v:g}' for k, v in spec.fixed.items())})"
+                          if spec.fixed else "") + ". ")
+        text = (f"{nowhere}{stage}The Theorem 1 program ({method}, {details.get('n_lmis')} LMI(s) "
+                f"of size {details.get('lmi_size')}, {spec.describe()}) ended {res.status} "
                 f"({res.solver}: {res.solver_status}). Theorem 2 (necessary condition): "
                 f"{nec.verdict}: {nec.diagnosis} "
                 + _suggestions(nec, status, spec, W_degree, Y_degree, solver, route))
@@ -416,6 +542,8 @@ def _finish(res, built: Built, cong: Congruence | None, method, spec, used, sigm
     if cong is not None:
         W = cong.recover_W(W)
         Y = cong.recover_Y(Y) if Y is not None else None
+    W = _without_noise(W)
+    Y = _without_noise(Y) if Y is not None else None
     if not W.variables:
         eig = np.linalg.eigvalsh(W.coefficients.sum(axis=0))
         details["W_eigenvalues"] = [float(eig[0]), float(eig[-1])]
@@ -465,7 +593,24 @@ def _finish(res, built: Built, cong: Congruence | None, method, spec, used, sigm
             notes.append(str(exc))
     return SimilarityResult("certified", method, constants, W, Y, variables, diagnosis="",
                             check=check, sos=res, details=details, sos_identity=identity,
-                            **base)
+                            congruence=cong, **base)
+
+
+NOISE = 1e-12
+
+
+def _without_noise(P: PolynomialMatrix) -> PolynomialMatrix:
+    """``P`` with coefficients below NOISE · max|P| set to 0.
+
+    The solver leaves ~1e-13 where equality rows force a coefficient to zero (a monomial the
+    Gram basis cannot produce, e.g. x1² in Y on an unbounded domain).  An exact re-check cannot
+    round such a leftover away, while zeroing it moves M by far less than the margin, and
+    every checker then sees the cleaned W, Y.
+    """
+    C = P.coefficients.copy()
+    scale = float(np.abs(C).max(initial=0.0))
+    C[np.abs(C) <= NOISE * scale] = 0.0
+    return PolynomialMatrix(P.variables, P.exponents, C)
 
 
 def _retry_hint(solver: str) -> str:
@@ -478,17 +623,3 @@ def _text(expr) -> str:
     from ..systems.parse import expr_to_str
 
     return expr_to_str(expr) if isinstance(expr, sp.Basic) else str(expr)
-
-
-def trade_off(sigma1: System, sigma2: System, domain: Domain | None, etas,
-              minimize="gamma+delta+mu", fixed=None, **kwargs) -> list[SimilarityResult]:
-    """The trade-off curve: for each fixed η, ``certify`` minimising ``minimize`` (by default
-    γ + δ + μ).  η is never left free (theory.md, pitfalls); this is the explicit trade-off."""
-    if fixed and "eta" in fixed:
-        raise SimilarityError("trade_off fixes eta itself; leave it out of fixed")
-    out = []
-    for eta in etas:
-        chosen = dict(fixed or {})
-        chosen["eta"] = float(eta)
-        out.append(certify(sigma1, sigma2, domain, minimize=minimize, fixed=chosen, **kwargs))
-    return out

@@ -14,12 +14,13 @@ from dataclasses import dataclass, field
 import numpy as np
 import sympy as sp
 
+from ..certificate import TOLERANCES, UNBOUNDED_LAW
 from ..poly import PolynomialMatrix
 from ..systems import Composite, Domain, jacobian
 from ..systems.intervals import drop_dirac
 
 CHUNK_ENTRIES = 2e7
-KILLING_TOLERANCE = 1e-6
+KILLING_TOLERANCE = TOLERANCES.killing
 
 
 @dataclass
@@ -53,21 +54,22 @@ def _point_text(point: Mapping[str, float], limit: int = 12) -> str:
 
 def sample_domain(symbols: Iterable[sp.Symbol], domain: Domain, n: int,
                   seed: int = 0) -> tuple[dict[str, np.ndarray], list[str]]:
-    """``n`` points of the domain (box uniform, unbounded names standard normal, constraints by
-    rejection) for every name among ``symbols`` and the domain's names."""
+    """``n`` points of the domain (box uniform, unbounded names from the certificates' law
+    N(0, s²), constraints by rejection) for every name among ``symbols`` and the domain's names."""
     names = sorted({s.name for s in symbols} | domain.names)
     rng = np.random.default_rng(seed)
     notes = []
     free = [v for v in names if domain.bounds(v) is None]
     if free:
-        notes.append(f"unbounded names {free} were sampled from N(0, 1)")
+        notes.append(UNBOUNDED_LAW.describe(free))
     kept: dict[str, list[np.ndarray]] = {v: [] for v in names}
     have = 0
     for _ in range(50):
         batch = {}
         for v in names:
             b = domain.bounds(v)
-            batch[v] = rng.uniform(b[0], b[1], n) if b else rng.normal(size=n)
+            batch[v] = rng.uniform(b[0], b[1], n) if b else \
+                rng.normal(scale=UNBOUNDED_LAW.scale, size=n)
         inside = domain.contains(batch) if domain.constraints else np.ones(n, dtype=bool)
         for v in names:
             kept[v].append(batch[v][inside])
@@ -216,10 +218,10 @@ def _screened_minimum(N: np.ndarray, best: float) -> tuple[float, int] | None:
 def sampled_check(comp: Composite, domain: Domain, W: PolynomialMatrix,
                   Y: PolynomialMatrix | None, meaning: Mapping[str, sp.Expr],
                   constants: Mapping[str, float], n: int = 2000, seed: int = 0,
-                  tolerance: float = 1e-9) -> SampleCheck:
+                  tolerance: float = TOLERANCES.eigenvalue) -> SampleCheck:
     """Evaluate M at ``n`` random domain points; passed when the smallest eigenvalue of the
-    diagonally normalised D^{-1/2} M D^{-1/2} (unit diagonal) is >= -tolerance (1e-9: the
-    independent verifier's rel_tol, so that certify never calls certified what it rejects)."""
+    diagonally normalised D^{-1/2} M D^{-1/2} (unit diagonal) is >= -tolerance and the Killing
+    residual is within :data:`~sos_sim.certificate.TOLERANCES` (the verifier's table)."""
     symbols = set()
     for e in list(comp.A) + list(comp.B) + list(comp.C) + list(comp.E) + list(comp.f):
         symbols |= e.free_symbols

@@ -5,7 +5,7 @@
                   "grid_feasible"  the LMI holds at the grid points only: NOT A PROOF between them
                   "infeasible"     the program (or Theorem 2, before solving) says no certificate
                   "solver_failed"  the solver gave no usable answer, or its answer failed the
-                                   sampled re-check
+                                   sampled re-check or the independent verifier
     route         "theorem1" (one program) or "theorem3" (contraction metric, then constants;
                   ``details["theorem3"]`` holds the rate, stage 1's record and the scale t)
 """
@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from ..certificate import FORMAT, UNBOUNDED_LAW, VERSION
 from ..poly import PolynomialMatrix
 from ..sos import SOSResult
 from ..systems import Composite, Domain
@@ -50,6 +51,8 @@ class SimilarityResult:
     sos: SOSResult | None = None
     details: dict[str, Any] = field(default_factory=dict)
     sos_identity: dict[str, Any] | None = None  # certified sos / vertex: see .identity
+    verification: Any = None  # the independent verifier's VerifyReport (certify(verify=True))
+    congruence: Any = None  # the Congruence the program was solved in (warm starts; not saved)
 
     @property
     def certified(self) -> bool:
@@ -69,7 +72,9 @@ class SimilarityResult:
         route = ""
         if self.route == "theorem3":
             route = f", route theorem3 with rate {self.details['theorem3']['rate']:g}"
-        lines = [f"status: {self.status} (method {self.method}{route})"]
+        objective = self.details.get("objective")
+        lines = [f"status: {self.status} (method {self.method}{route}"
+                 + (f"; {objective})" if objective else ")")]
         if self.method == "grid":
             lines.append(NOT_A_PROOF)
         if self.constants:
@@ -87,6 +92,8 @@ class SimilarityResult:
                 f"{k} in {v}" for k, v in d["vertices"].items()))
         if self.check is not None:
             lines.append(self.check.describe())
+        if self.verification is not None:
+            lines.append(f"independent verifier: {self.verification.summary()}")
         if self.diagnosis:
             lines.append(self.diagnosis)
         lines += [f"note: {n}" for n in self.notes]
@@ -95,17 +102,21 @@ class SimilarityResult:
 
     __str__ = summary
 
-    def save(self, path) -> None:
-        """Write the certificate (JSON v1, atomically); only a certified result has one."""
-        from ..certificate import write_certificate
+    def save(self, path, *, exact: bool = False, verify_options=None):
+        """Write the certificate (JSON v1, atomically) after the checks ``sos-sim certify``
+        runs (:func:`.pipeline.accept`: the independent verifier, and the exact re-check with
+        ``exact``).  Raises ValueError, saying why, when the result is not certified or a check
+        fails; returns the :class:`.pipeline.Outcome`."""
+        from .pipeline import accept
 
-        if not self.certified:
-            raise ValueError(f"only a certified result can be saved (status {self.status!r})")
-        write_certificate(self.certificate(), path)
+        outcome = accept(self, path, verify_options=verify_options, exact=exact)
+        if not outcome.accepted:
+            raise ValueError(f"{path} not written: {outcome.refused}")
+        return outcome
 
     def certificate(self) -> dict[str, Any]:
-        """The certificate-format v1 dictionary (../shared/docs/certificate-format.md), with
-        the optional field "sos_identity" (:mod:`.identity`) when the result recorded one."""
+        """The certificate-format v1 dictionary (docs/certificate-format.md), with the
+        optional field "sos_identity" (:mod:`.identity`) when the result recorded one."""
         if self.status not in ("certified", "grid_feasible"):
             raise ValueError(f"no certificate: the status is {self.status!r}")
         from .. import __version__
@@ -114,13 +125,17 @@ class SimilarityResult:
                                   "solve_seconds": self.timings.get("solve", 0.0)}
         if self.sos is not None:
             method.update(solver=self.sos.solver, status=self.sos.status)
-        for key in ("schur", "vertices", "grid_points", "lmi_size", "abstractions"):
+        for key in ("objective", "schur", "vertices", "grid_points", "lmi_size", "abstractions"):
             if key in self.details:
                 method[key] = self.details[key]
         if self.route == "theorem3":
             method.update(route="theorem3", rate=self.details["theorem3"]["rate"])
-        out = {"format": "sos-sim/similarity-certificate", "version": 1,
-               "problem": self.composite.to_dict(self.domain), "constants": dict(self.constants),
+        problem = self.composite.to_dict(self.domain)
+        names = [v.name for v in self.composite.x + self.composite.w]
+        if any(self.domain.bounds(v) is None for v in names):
+            problem["domain"]["unbounded"] = UNBOUNDED_LAW.to_json()
+        out = {"format": FORMAT, "version": VERSION,
+               "problem": problem, "constants": dict(self.constants),
                "W": polynomial_json(self.W, self.variables),
                "method": method, "sos_sim_version": __version__}
         if self.Y is not None:

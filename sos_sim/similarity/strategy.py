@@ -76,7 +76,8 @@ def coarse_grid(grid):
 def _relaxed(spec: ObjectiveSpec, factor: float = RELAX_FACTORS[0]) -> ObjectiveSpec:
     """An easier problem of the same structure: fixed γ, δ, μ × factor, fixed η / factor."""
     fixed = {k: (v / factor if k == "eta" else v * factor) for k, v in spec.fixed.items()}
-    return ObjectiveSpec(fixed, dict(spec.weights), spec.maximize_eta)
+    return ObjectiveSpec(fixed, dict(spec.weights), spec.maximize_eta,
+                         rho_weight=spec.rho_weight)
 
 
 def _mean_metric(res, built: Built, domain: Domain, comp,
@@ -164,6 +165,8 @@ def _single_constant(spec: ObjectiveSpec) -> str | None:
     """The one constant optimised ("eta" for maximize='eta'), or None."""
     if spec.maximize_eta:
         return "eta"
+    if spec.rho_weight > 0:
+        return None
     return next(iter(spec.weights)) if len(spec.weights) == 1 else None
 
 
@@ -240,6 +243,147 @@ def bisect(make, spec: ObjectiveSpec, conditioning, solver: str, opts: dict, com
     return built, res, cong, sp_, log
 
 
+CONFIRM = 0.025
+
+
+def _constant_value(res, built: Built, key: str, cong: Congruence | None) -> float:
+    """A solved free constant in the original coordinates (the program's ρ̃ is ρ s²)."""
+    value = float(res.value(built.scalars[key]))
+    return value / cong.s ** 2 if key == "rho" and cong is not None else value
+SEED_STEPS = (0.05, 0.1, 0.2, 0.4, 0.8, 1.6, 3.2)
+
+
+def grid_seeded(make, spec: ObjectiveSpec, solver: str, opts: dict, comp, domain,
+                rtol: float = 0.05):
+    """Optimise one constant c of a large program from a lower bound instead of a bisection.
+
+    The same objective on the coarse grid (at most 3 points per axis, the real constants) is
+    nearly a relaxation of the program, so its optimum c_g estimates c* from below (only
+    approximately: the solve may be inaccurate and is done in rescaled coordinates); its W
+    gives the congruence for the target.  Feasibility solves from c_g (1 + 5%) step outwards
+    (growing steps) until one value is feasible and its neighbour is not, and bisection
+    narrows that bracket to ``rtol``.  For PVTOL this costs two to four feasibility solves,
+    where the direct optimisation ended inaccurate and a blind bisection from 1 took twelve.
+    None when no coarse grid can stand in for the program or no bracket is found.
+    """
+    name = _single_constant(spec)
+    key = "rho" if name == "eta" else name
+    log: dict = {"mode": "grid-seeded", "parameter": "rho = 1/eta" if name == "eta" else name,
+                 "rtol": rtol, "steps": [], "build": 0.0, "solve": 0.0, "attempts": []}
+    def coarse_solve(sp_, cong, label):
+        t = time.perf_counter()
+        built = make(sp_, cong, True)
+        log["build"] += time.perf_counter() - t
+        if "grid_points" not in built.details or key not in built.scalars:
+            return built, None
+        _log.info("attempt: %s", label)
+        r = built.program.solve(solver, fallback=False, **opts)
+        log["solve"] += sum(r.timings.values())
+        log["attempts"].append(f"{label}: {r.status} ({r.solver}: {r.solver_status}, "
+                               f"{sum(r.timings.values()):.2f}s)")
+        return built, (r if r.status in ("optimal", "optimal_inaccurate") and r.z is not None
+                       else None)
+
+    coarse, res = coarse_solve(spec, None, "coarse grid lower bound")
+    used = None
+    if res is None and "grid_points" in coarse.details and key in coarse.scalars:
+        # badly scaled (PVTOL: rho ~ 4e4): a relaxed solve gives coordinates for the bound
+        rb, rr = coarse_solve(_relaxed(spec), None, "relaxed constants (x10), coarse grid")
+        if rr is not None:
+            rho0 = float(rr.value(rb.scalars["rho"])) if "rho" in rb.scalars else \
+                1.0 / spec.fixed["eta"]
+            used = Congruence.from_solution(_mean_metric(rr, rb, domain, comp), rho0)
+            coarse, res = coarse_solve(spec, used, "coarse grid lower bound in its coordinates")
+    bound = _constant_value(res, coarse, key, used) if res is not None else math.nan
+    if not (math.isfinite(bound) and bound > 0):
+        return None
+    log["lower_bound"] = bound
+    cong = Congruence.from_solution(_mean_metric(res, coarse, domain, comp, used),
+                                    bound if key == "rho" else 1.0 / spec.fixed["eta"])
+    best = None
+
+    def feasible(c: float) -> bool:
+        nonlocal best, cong
+        sp_ = _at(spec, name, c)
+        built, r, used_cong, sub = _solve(make, sp_, cong, solver, opts, comp, domain,
+                                          last_resort=False)
+        log["build"] += sub["build"]
+        log["solve"] += sub["solve"]
+        log["steps"].append({"value": c, "status": r.status})
+        _log.info("grid-seeded search on %s: %.6g -> %s", log["parameter"], c, r.status)
+        if r.solved:
+            best = (built, r, used_cong, sp_)
+            W0 = _mean_metric(r, built, domain, comp, used_cong)
+            cong = Congruence.from_solution(W0, 1.0 / sp_.fixed["eta"])
+        return r.solved
+
+    seed = bound * (1 + SEED_STEPS[0])
+    lo, hi = None, None
+    if feasible(seed):
+        hi = seed
+        for step in SEED_STEPS:  # the bound is only approximate: find an infeasible value below
+            c = seed / (1 + step)
+            if not feasible(c):
+                lo = c
+                break
+            hi = c
+    else:
+        lo = seed
+        for step in SEED_STEPS[1:]:
+            c = seed * (1 + step)
+            if feasible(c):
+                hi = c
+                break
+            lo = c
+    if hi is None or lo is None:
+        return None
+    while hi / lo > 1 + rtol:
+        mid = math.sqrt(lo * hi)
+        if feasible(mid):
+            hi = mid
+        else:
+            lo = mid
+    log["bracket"] = [lo, hi]
+    log["note"] = (f"{log['parameter']} optimised by feasibility solves seeded from the coarse "
+                   f"grid's estimate {bound:.6g}: certified at {hi:.6g}, not solved feasible at "
+                   f"{lo:.6g} (within {rtol:g} of the optimum)")
+    built, r, used_cong, sp_ = best
+    return built, r, used_cong, sp_, log
+
+
+def _confirm_inaccurate(make, spec: ObjectiveSpec, built: Built, res, cong, conditioning,
+                        solver: str, opts: dict, comp, domain, log: dict):
+    """One feasibility solve at the direct solve's inaccurate optimum c_d, eased by CONFIRM.
+
+    An "almost solved" direct optimisation is usually close: M grows with the constant, so if
+    c_d (1 + CONFIRM) is feasible the answer is certified within CONFIRM of the solver's own
+    (inaccurate) optimum, at the price of one solve instead of a bisection.  None when the
+    direct solve left no point or the eased value is not feasible (then bisect)."""
+    name = _single_constant(spec)
+    key = "rho" if name == "eta" else name
+    if res.status != "optimal_inaccurate" or res.z is None or key not in built.scalars:
+        return None
+    value = _constant_value(res, built, key, cong)
+    if not (math.isfinite(value) and value > 0):
+        return None
+    c = value * (1 + CONFIRM)
+    sp_ = _at(spec, name, c)
+    _log.info("direct solve ended %s at %s = %.6g: confirming %.6g", res.status,
+              "rho = 1/eta" if name == "eta" else name, value, c)
+    b2, r2, c2, sub = _solve(make, sp_, cong if cong is not None else conditioning, solver,
+                             opts, comp, domain, last_resort=False)
+    log["build"] += sub["build"]
+    log["solve"] += sub["solve"]
+    log["attempts"] += sub["attempts"]
+    if not r2.solved:
+        return None
+    log["note"] = (f"the direct optimisation ended {res.status} at {key} = {value:.6g}; "
+                   f"{key} = {c:.6g} ({CONFIRM:g} above it) was then certified by a "
+                   "feasibility solve (no bisection: the value is within that margin of the "
+                   "solver's own optimum, not a proven bracket)")
+    return b2, r2, c2, sp_, log
+
+
 def solve_with_strategy(make, spec: ObjectiveSpec, conditioning, search: str, solver: str,
                         opts: dict, comp, domain):
     """(built, res, cong, spec_used, log): the direct program or a bisection (``search``)."""
@@ -262,6 +406,15 @@ def solve_with_strategy(make, spec: ObjectiveSpec, conditioning, search: str, so
         solver, why = choose_solver(target)
         _log.info("solver 'auto': %s", why)
         chosen = {"solver": solver, "reason": why}
+    if search == "direct, then bisection" and conditioning == "auto" and spec.maximize_eta:
+        # ρ = 1/η spans decades and its direct optimisation is badly scaled (PVTOL: "almost
+        # solved" after 18 s): search fixed values of ρ from the coarse grid's estimate instead
+        seeded = grid_seeded(make, spec, solver, opts, comp, domain)
+        if seeded is not None:
+            seeded[4]["build"] += built_seconds
+            if chosen:
+                seeded[4]["solver_choice"] = chosen
+            return seeded
     if search == "direct, then bisection":
         built, res, cong, log = _solve(make, spec, conditioning, solver, opts, comp, domain,
                                        target=target, last_resort=False)
@@ -270,6 +423,13 @@ def solve_with_strategy(make, spec: ObjectiveSpec, conditioning, search: str, so
             if chosen:
                 log["solver_choice"] = chosen
             return built, res, cong, spec, log
+        confirmed = _confirm_inaccurate(make, spec, built, res, cong, conditioning, solver, opts,
+                                        comp, domain, log)
+        if confirmed is not None:
+            if chosen:
+                confirmed[4]["solver_choice"] = chosen
+            confirmed[4]["build"] += built_seconds
+            return confirmed
         _log.info("direct solve ended %s: bisection on the constant", res.status)
         first_attempts = log["attempts"]
         out = bisect(make, spec, conditioning, solver, opts, comp, domain)

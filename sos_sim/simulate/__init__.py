@@ -7,11 +7,11 @@ from .geodesic import (CallableMetric, Geodesic, RiemannianMetric, geodesic, pat
                        straight_line)
 from .metric import Metric, PolyMatrix
 from .plot import plot_outputs
-from .result import DomainWarning, SimulationResult
+from .result import DomainWarning, EarlyStopWarning, SimulationResult
 from .run import load_certificate, simulate
 
 __all__ = [
-    "CallableMetric", "DomainWarning", "DrivingLaw", "Geodesic", "Metric", "PolyMatrix",
+    "CallableMetric", "DomainWarning", "EarlyStopWarning", "DrivingLaw", "Geodesic", "Metric", "PolyMatrix",
     "RiemannianMetric", "SimulationResult", "default_embedding", "driving_input", "geodesic",
     "load_certificate", "path_energy", "plot_outputs", "simulate", "straight_line",
     "target_state",

@@ -25,11 +25,54 @@ from .metric import Metric
 Array = np.ndarray
 
 
+def missing_embedding_message(n1: int, n2: int) -> str:
+    """Why ud and b cannot be evaluated without P when Σ2 has fewer states than Σ1."""
+    example = [[int(i == j) for j in range(n1)] for i in range(n2)]
+    return ("the certificate has no embedding P (n2 x n1) and Σ2 has fewer states than Σ1 "
+            "(n2 < n1): the driving input needs the target x* = (x1, P x1); pass "
+            f"embedding=... / --embedding '[[...]]' (here n2 = {n2}, n1 = {n1}: a {n2} x {n1} "
+            f"matrix, e.g. --embedding '{example}')")
+
+
 def default_embedding(n1: int, n2: int) -> Array:
-    """P = [I; 0] (n2 × n1), the certificate format's default embedding."""
+    """P = [I; 0] (n2 × n1), the certificate format's default embedding (n2 >= n1 only)."""
     if n2 < n1:
-        raise ValueError(f"n2 = {n2} < n1 = {n1}: the certificate must give the embedding P")
+        raise ValueError(missing_embedding_message(n1, n2))
     return np.vstack([np.eye(n1), np.zeros((n2 - n1, n1))])
+
+
+def as_embedding(value: Any, n1: int, n2: int, what: str = "the embedding P") -> Array:
+    """``value`` as a finite n2 × n1 float array; ValueError naming ``what`` and the shape."""
+    expected = f"a finite n2 x n1 = {n2} x {n1} matrix"
+    try:
+        cells = np.array(value, dtype=object)
+    except ValueError:                          # ragged rows on some numpy versions
+        cells = np.empty(0, dtype=object)
+    if cells.shape != (n2, n1):
+        found = " x ".join(map(str, cells.shape)) if cells.ndim else "a scalar"
+        if cells.dtype == object and cells.ndim == 1 and any(isinstance(c, list) for c in cells):
+            found = "rows of unequal lengths"
+        raise ValueError(f"{what} must be {expected} (n2 rows of n1 numbers), got "
+                         f"{'shape ' if found[0].isdigit() else ''}{found}")
+    bad = [c for c in cells.flat if isinstance(c, bool)
+           or not isinstance(c, (int, float, np.integer, np.floating))]
+    if bad:
+        raise ValueError(f"{what} must be {expected} of numbers, got the entry {bad[0]!r}")
+    P = cells.astype(float)
+    if not np.all(np.isfinite(P)):
+        raise ValueError(f"{what} must be {expected}, got non-finite entries")
+    return P
+
+
+def resolve_embedding(n1: int, n2: int, given: Any = None, stored: Any = None) -> Array:
+    """P of x* = (x1, P x1): ``given`` (an argument), else ``stored`` (the certificate's), else
+    the default [I; 0] when n2 >= n1; ValueError (:func:`missing_embedding_message`) when
+    n2 < n1 and neither is there."""
+    if given is not None:
+        return as_embedding(given, n1, n2, "embedding")
+    if stored is not None:
+        return as_embedding(stored, n1, n2, "the certificate's embedding ($.problem.embedding)")
+    return default_embedding(n1, n2)
 
 
 def target_state(x: Array, n1: int, P: Array) -> Array:
@@ -46,9 +89,7 @@ class DrivingLaw:
                  n_quad: int | None = None, **solver: Any):
         self.metric, self.n1 = metric, n1
         n2 = metric.n - n1
-        self.P = default_embedding(n1, n2) if P is None else np.asarray(P, dtype=float)
-        if self.P.shape != (n2, n1):
-            raise ValueError(f"the embedding P must be {n2} x {n1}, got {self.P.shape}")
+        self.P = default_embedding(n1, n2) if P is None else as_embedding(P, n1, n2)
         self.degree, self.n_quad, self.solver = degree, n_quad, solver
         self.constant = metric.is_constant and metric.Y_poly.is_constant
         self.last: Geodesic | None = None

@@ -13,8 +13,17 @@ class DomainWarning(UserWarning):
     """The trajectory left the certificate's domain: the similarity bound is not claimed there."""
 
 
+class EarlyStopWarning(RuntimeWarning):
+    """A limit (state-norm blow-up or wall-clock budget) ended the run before t_final."""
+
+
 def _finite_or_none(values: np.ndarray) -> list[Any]:
     return [float(v) if math.isfinite(v) else None for v in np.asarray(values, dtype=float)]
+
+
+def _limit(value: float | None) -> float | None:
+    """A limit for JSON: None when disabled (None or infinite)."""
+    return float(value) if value is not None and math.isfinite(value) else None
 
 
 @dataclass(eq=False)
@@ -28,6 +37,10 @@ class SimulationResult:
     δud = K δx only where K annihilates the target's tangent [I; P] (for constant K: ∂ud/∂x =
     K − [K [I; P], 0]); a large value means the run tests a law whose differential differs from
     the one Theorem 1 certified.
+
+    ``blowup`` and ``max_seconds`` are the run's limits (None: off); when one of them ended the
+    run before ``t_final``, ``stop_reason`` is its name and ``stop_message`` (also listed in
+    ``warnings``) says when, and the samples end at that time.
     """
 
     t: np.ndarray
@@ -51,6 +64,16 @@ class SimulationResult:
     names: dict[str, list[str]] = field(default_factory=dict)
     solver: dict[str, Any] = field(default_factory=dict)
     diagnostics: dict[str, float] = field(default_factory=dict)
+    t_final: float | None = None
+    blowup: float | None = None
+    max_seconds: float | None = None
+    stop_reason: str | None = None
+    stop_message: str = ""
+
+    @property
+    def stopped_early(self) -> bool:
+        """Whether a limit (``stop_reason``) ended the run before t_final."""
+        return self.stop_reason is not None
 
     @property
     def ratio(self) -> np.ndarray:
@@ -78,13 +101,15 @@ class SimulationResult:
     def summary(self) -> str:
         """A few human-readable lines (for the CLI): both sides at T, the worst ratio, warnings."""
         k = int(np.argmax(self.ratio))
+        stopped = [f"STOPPED EARLY: {self.stop_message}"] if self.stopped_early else []
         lines = [f"simulated t in [0, {self.t[-1]:.6g}] "
                  f"({'with' if self.use_driving else 'without'} the driving input), "
-                 f"b = {self.b:.6g}",
+                 f"b = {self.b:.6g}", *stopped,
                  f"Definition 3 at T: lhs = {self.lhs[-1]:.6g}, rhs = {self.rhs[-1]:.6g}",
                  f"worst lhs/rhs = {self.max_ratio:.6g} at t = {self.t[k]:.6g}: the inequality "
                  + ("holds at every sample" if self.holds().all() else "FAILS at some samples")]
-        return "\n".join(lines + [f"warning: {w}" for w in self.warnings])
+        others = [w for w in self.warnings if w != self.stop_message]
+        return "\n".join(lines + [f"warning: {w}" for w in others])
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-ready summary and the sampled series (non-finite numbers become null)."""
@@ -98,4 +123,15 @@ class SimulationResult:
                 "max_ratio": self.max_ratio if math.isfinite(self.max_ratio) else None,
                 "left_domain": bool(not self.inside.all()), "warnings": list(self.warnings),
                 "names": dict(self.names), "solver": dict(self.solver),
-                "diagnostics": dict(self.diagnostics), "series": series}
+                "diagnostics": dict(self.diagnostics), "t_final": self.t_final,
+                "limits": {"blowup": _limit(self.blowup),
+                           "max_seconds": _limit(self.max_seconds)},
+                "stopped_early": self.stopped_early, "stop": self._stop_dict(),
+                "series": series}
+
+    def _stop_dict(self) -> dict[str, Any] | None:
+        """The early stop for to_dict: which limit, the time the samples end, the message."""
+        if not self.stopped_early:
+            return None
+        return {"reason": self.stop_reason, "t": float(self.t[-1]),
+                "message": self.stop_message}

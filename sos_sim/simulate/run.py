@@ -7,16 +7,21 @@ running integrals (‖y1−y2‖², ‖u1−u2‖², ‖(u1,u2)‖², ‖(d1,d2)
     rhs(T) = γ∫‖u1−u2‖² + δ∫‖(u1,u2)‖² + μ∫‖(d1,d2)‖² − η∫‖ud‖² + b,   b = E(x*(0), x(0))
 
 carry the solver's accuracy (no quadrature of samples).  The bound is claimed only inside the
-certificate's domain, hence :class:`DomainWarning`.
+certificate's domain, hence :class:`DomainWarning`.  Two terminal solve_ivp events bound a run:
+the state norm (``blowup``) and the wall-clock budget (``max_seconds``); either one ends the
+samples where it fired and is reported as :class:`EarlyStopWarning`.
 """
 
 from __future__ import annotations
 
 import json
+import math
+import re
+import time
 import warnings
 from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import sympy as sp
@@ -24,12 +29,13 @@ from scipy.integrate import solve_ivp
 
 from ..systems import Domain, System, composite, expr_to_str
 from ..systems.errors import DomainError
-from .driving import DrivingLaw, target_state
+from .driving import DrivingLaw, resolve_embedding, target_state
 from .metric import Metric
-from .result import DomainWarning, SimulationResult
+from .result import DomainWarning, EarlyStopWarning, SimulationResult
 from .signals import Signal, as_signal
 
-__all__ = ["DomainWarning", "SimulationResult", "load_certificate", "simulate"]
+__all__ = ["DomainWarning", "EarlyStopWarning", "SimulationResult", "load_certificate",
+           "simulate"]
 
 
 def load_certificate(certificate: Mapping[str, Any] | str | Path) -> dict[str, Any]:
@@ -98,12 +104,136 @@ def _check_domain(domain: Domain, values: dict[str, np.ndarray], t: np.ndarray,
     return inside
 
 
+def _num(value: float) -> str:
+    """A short number for messages: 1e6 rather than 1e+06."""
+    return re.sub(r"e\+?(-?)0*(\d)", r"e\1\2", f"{value:.6g}")
+
+
+class _WallClock:
+    """The wall-clock budget as a terminal solve_ivp event, plus the switch the RHS consults.
+
+    solve_ivp calls events only at step ends, so a stiff or slow step could run on long after
+    the budget; hence :meth:`expired`, asked by the right-hand side, which then stops evaluating
+    the systems (returns zeros) and the step in progress ends at once.  The event then places
+    the stop at the last step completed within the budget (``t_good``, ``z_good``: the
+    solver's own values, never the frozen step's).  Once fired, the event is ``t − t_stop`` so
+    that solve_ivp's root search finds t_stop exactly.
+    """
+
+    terminal, direction = True, 1.0
+
+    def __init__(self, max_seconds: float | None, z0: np.ndarray):
+        self.max_seconds = max_seconds
+        self.deadline = math.inf if max_seconds is None else time.monotonic() + max_seconds
+        self.frozen = False
+        self.t_stop: float | None = None
+        self.t_good, self.z_good = 0.0, np.array(z0, dtype=float)
+
+    def expired(self) -> bool:
+        """Whether the budget is spent (from then on the right-hand side returns zeros)."""
+        self.frozen = self.frozen or time.monotonic() > self.deadline
+        return self.frozen
+
+    def __call__(self, t: float, z: np.ndarray) -> float:
+        if self.t_stop is None:
+            if not self.frozen:
+                self.t_good, self.z_good = t, np.array(z, dtype=float)
+                if time.monotonic() <= self.deadline:
+                    return -1.0
+            self.t_stop = self.t_good
+        return t - self.t_stop
+
+
+def _blowup_event(bound: float, n: int) -> Callable[[float, np.ndarray], float]:
+    """A terminal solve_ivp event: ‖x‖ − bound for the composite state x = z[:n] (not the
+    running integrals); the Euclidean norm exceeds the bound whenever any component does."""
+    def event(t: float, z: np.ndarray) -> float:
+        return float(np.linalg.norm(z[:n])) - bound
+    event.terminal, event.direction = True, 1.0
+    return event
+
+
+class _Stop(NamedTuple):
+    """Why and where a terminal event ended the run (t, z: the last sample to keep)."""
+    reason: str
+    t: float
+    z: np.ndarray
+    message: str
+
+
+def _check_limits(blowup: float | None, max_seconds: float | None, x0: np.ndarray) -> None:
+    """ValueError for a non-positive limit, or an initial state already beyond ``blowup``."""
+    for name, value in (("blowup", blowup), ("max_seconds", max_seconds)):
+        if value is not None and not value > 0:
+            raise ValueError(f"{name} must be positive or None, got {value}")
+    if blowup is not None and np.linalg.norm(x0) >= blowup:
+        raise ValueError(f"the initial state has norm {np.linalg.norm(x0):.6g} >= blowup = "
+                         f"{_num(blowup)}: raise blowup or pass None")
+
+
+def _stop_of(sol: Any, clock: _WallClock, blowup: float | None, t_final: float) -> _Stop | None:
+    """The terminal event that ended ``sol`` (None when it ran to t_final or failed otherwise)."""
+    if blowup is not None and sol.status == 1 and len(sol.t_events[1]):
+        t = float(sol.t_events[1][0])
+        return _Stop("blowup", t, sol.y_events[1][0],
+                     f"state norm exceeded {_num(blowup)} at t = {t:.6g}: the system blew up "
+                     f"(the run stops there instead of at t_final = {_num(t_final)})")
+    if clock.t_stop is None and not (clock.frozen and sol.status == -1):
+        return None
+    return _Stop("max_seconds", clock.t_good, clock.z_good,
+                 f"wall-clock limit of {_num(clock.max_seconds)} s reached at "
+                 f"t = {clock.t_good:.6g}: the integration stopped there instead of at "
+                 f"t_final = {_num(t_final)}")
+
+
+class _Run(NamedTuple):
+    """What :func:`_integrate` returns: solve_ivp's result, the samples, the stop, wall time."""
+    sol: Any
+    t: np.ndarray
+    Z: np.ndarray
+    stop: _Stop | None
+    seconds: float
+
+
+def _integrate(rhs: Callable[[float, np.ndarray], np.ndarray], z0: np.ndarray, n: int,
+               t_final: float, n_samples: int, blowup: float | None,
+               max_seconds: float | None, **options: Any) -> _Run:
+    """solve_ivp on [0, t_final] with the blow-up and wall-clock events.
+
+    The samples are the uniform grid up to the stop, then the stop's own time and state, so
+    that the series (and everything computed from it) ends where the run did.
+    """
+    clock = _WallClock(max_seconds, z0)
+    events = [clock] + ([_blowup_event(blowup, n)] if blowup is not None else [])
+
+    def guarded(t: float, z: np.ndarray) -> np.ndarray:
+        return np.zeros_like(z) if clock.expired() else rhs(t, z)
+
+    t_eval = np.linspace(0.0, t_final, max(int(n_samples), 2))
+    start = time.monotonic()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        sol = solve_ivp(guarded, (0.0, t_final), z0, t_eval=t_eval, events=events, **options)
+    seconds = time.monotonic() - start
+    for w in caught:  # after the budget ran out the zero right-hand side upsets LSODA: say nothing
+        if not (clock.frozen and issubclass(w.category, UserWarning)
+                and not issubclass(w.category, (DomainWarning, EarlyStopWarning))):
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    stop = _stop_of(sol, clock, blowup, t_final)
+    t, Z = np.asarray(sol.t, dtype=float), np.asarray(sol.y, dtype=float).reshape(len(z0), -1).T
+    if stop is not None:
+        keep = t < stop.t
+        t, Z = np.append(t[keep], stop.t), np.vstack([Z[keep], stop.z])
+    return _Run(sol, t, Z, stop, seconds)
+
+
 def simulate(certificate: Mapping[str, Any] | str | Path, t_final: float,
              u1: Signal = 0.0, u2: Signal = 0.0, d1: Signal = 0.0, d2: Signal = 0.0,
              x1_0: Any = None, x2_0: Any = None, use_driving: bool = True,
              rtol: float = 1e-7, atol: float = 1e-9, n_samples: int = 201,
              method: str = "LSODA", max_step: float = np.inf,
-             geodesic_degree: int = 10) -> SimulationResult:
+             geodesic_degree: int = 10, blowup: float | None = 1e6,
+             max_seconds: float | None = 60.0, embedding: Any = None) -> SimulationResult:
     """Simulate Σ1 and Σ2 (with ud when ``use_driving``) and evaluate Definition 3 along the run.
 
     Signals (u1, u2, d1, d2) are callables of t, constants (scalars broadcast) or expression
@@ -111,12 +241,23 @@ def simulate(certificate: Mapping[str, Any] | str | Path, t_final: float,
     LSODA by default, because certified closed loops are stiff (the stored PVTOL gains reach
     2e5; on 20 s of it RK45 took about 50 times LSODA's right-hand-side calls).  Warns
     :class:`DomainWarning` (and records it in ``result.warnings``) when a sample leaves the box.
+
+    ``embedding``: P (n2 × n1) of the target x* = (x1, P x1) that ud and b are measured from;
+    it overrides the certificate's ``problem.embedding``, and without either P = [I; 0] when
+    n2 >= n1.  When n2 < n1 and neither gives P, ValueError says so (certify does not need P,
+    so a certificate may lack it).
+
+    Limits (None disables either): the run stops when ‖(x1, x2)‖ exceeds ``blowup`` (an
+    unstable system otherwise integrates to overflow, for minutes) or after ``max_seconds`` of
+    wall-clock integration; the samples then end at the stop, ``result.stop_reason`` says which
+    limit fired and the message (also warned as :class:`EarlyStopWarning`) says when.
     """
     cert = load_certificate(certificate)
     problem = cert["problem"]
     s1, s2 = System.from_dict(problem["sigma1"]), System.from_dict(problem["sigma2"])
-    comp = composite(s1, s2, problem.get("embedding"))
-    P, n1, n2 = comp.embedding, s1.n, s2.n
+    n1, n2 = s1.n, s2.n
+    P = resolve_embedding(n1, n2, embedding, problem.get("embedding"))
+    comp = composite(s1, s2, P)
     consts = {k: float(cert["constants"][k]) for k in ("gamma", "delta", "mu", "eta")}
     metric = Metric.from_certificate(cert)
     if metric.qd != s2.qd:
@@ -127,6 +268,7 @@ def simulate(certificate: Mapping[str, Any] | str | Path, t_final: float,
     x1 = np.zeros(n1) if x1_0 is None else np.asarray(x1_0, dtype=float).reshape(n1)
     x2 = P @ x1 if x2_0 is None else np.asarray(x2_0, dtype=float).reshape(n2)
     x0 = np.concatenate([x1, x2])
+    _check_limits(blowup, max_seconds, x0)
     side1, side2, n, qd = _Side(s1), _Side(s2), n1 + n2, s2.qd
 
     def ud_of(x: np.ndarray) -> np.ndarray:
@@ -142,14 +284,16 @@ def simulate(certificate: Mapping[str, Any] | str | Path, t_final: float,
                                running])
 
     b = law.energy(x0)
-    t_eval = np.linspace(0.0, float(t_final), max(int(n_samples), 2))
-    sol = solve_ivp(rhs, (0.0, float(t_final)), np.concatenate([x0, np.zeros(5)]),
-                    method=method, t_eval=t_eval, rtol=rtol, atol=atol, max_step=max_step)
+    sol, t, Z, stop, seconds = _integrate(
+        rhs, np.concatenate([x0, np.zeros(5)]), n, float(t_final), n_samples, blowup,
+        max_seconds, method=method, rtol=rtol, atol=atol, max_step=max_step)
     messages: list[str] = []
-    if sol.status != 0:
-        messages.append(f"solve_ivp stopped early at t = {sol.t[-1]:.6g}: {sol.message}")
+    if stop is not None:
+        messages.append(stop.message)
+        warnings.warn(stop.message, EarlyStopWarning, stacklevel=2)
+    elif sol.status != 0:
+        messages.append(f"solve_ivp stopped early at t = {t[-1]:.6g}: {sol.message}")
         warnings.warn(messages[-1], RuntimeWarning, stacklevel=2)
-    t, Z = sol.t, sol.y.T
     X1, X2 = Z[:, :n1], Z[:, n1:n]
     inputs = {k: np.array([sig[k](ti) for ti in t]).reshape(len(t), -1) for k in sig}
     UD = np.array([ud_of(z) for z in Z[:, :n]]).reshape(len(t), qd)
@@ -178,6 +322,8 @@ def simulate(certificate: Mapping[str, Any] | str | Path, t_final: float,
                "outputs1": [expr_to_str(e) for e in s1.outputs],
                "outputs2": [expr_to_str(e) for e in s2.outputs]},
         solver={"status": int(sol.status), "message": str(sol.message), "nfev": int(sol.nfev),
-                "method": method, "rtol": rtol, "atol": atol,
+                "method": method, "rtol": rtol, "atol": atol, "seconds": seconds,
                 "geodesic_solves": law.solves, "geodesic_unconverged": law.unconverged},
+        t_final=float(t_final), blowup=blowup, max_seconds=max_seconds,
+        stop_reason=stop.reason if stop else None, stop_message=stop.message if stop else "",
         diagnostics={"K_target_tangent": float(K_tangent.max()) if len(K_tangent) else 0.0})

@@ -5,6 +5,10 @@ standing for the monomial ``v_a x^α`` of ``vᵀ M v``.  The Newton polytope of 
 reduces block by block to the Newton polytope of the diagonal entry ``M_aa`` (all of a convex
 combination equal to ``2(α, e_a)`` must sit on monomials ``v_a²``), so ``α`` is kept iff
 ``2α ∈ conv(supp M_aa)``.  A scalar polynomial is the case of one block.
+
+A support may hold terms whose coefficients are decision expressions; :func:`sos_support` drops
+those that every SOS instance must have zero (free terms of odd degree above the highest even
+degree the polynomial can have), so that they do not widen the Newton polytope.
 """
 
 from __future__ import annotations
@@ -53,6 +57,43 @@ def full_basis(variables, n_blocks: int, degree: int, min_degree: int = 0) -> Mo
     blocks = np.repeat(np.arange(n_blocks), mons.shape[0])
     exps = np.tile(mons, (n_blocks, 1))
     return MonomialBasis(tuple(variables), blocks, exps, n_blocks, {"rule": "full", "candidates": blocks.size})
+
+
+def admissible_degree(degrees: np.ndarray, fixed: np.ndarray) -> int | None:
+    """The highest degree an SOS instance of a polynomial can have; ``None`` if none can be SOS.
+
+    ``degrees`` are the total degrees of the structural support and ``fixed`` marks the terms
+    whose coefficient is a non-zero constant, which no choice of the decision variables cancels.
+    An SOS polynomial is zero or has an even degree D attained by one of its terms, and D is at
+    least the degree of every fixed term.  So D is an even support degree at or above the top
+    fixed degree; ``-1`` means only the zero polynomial remains (every term free, none of even
+    degree), ``None`` that no choice works (a fixed term of odd degree with no even degree above).
+    """
+    degrees = np.asarray(degrees, dtype=np.int64)
+    floor = int(degrees[np.asarray(fixed, dtype=bool)].max(initial=-1))
+    even = degrees[(degrees % 2 == 0) & (degrees >= floor)]
+    if even.size:
+        return int(even.max())
+    return None if floor >= 0 else -1
+
+
+def sos_support(exponents: np.ndarray, fixed: np.ndarray) -> np.ndarray:
+    """Mask of the support terms an SOS instance can have non-zero (the rest must vanish).
+
+    Terms above :func:`admissible_degree` are free (their coefficients have a decision part) and
+    of odd degree; any point that makes the polynomial SOS makes them zero, so every SOS instance
+    has its support, hence its Newton polytope, inside the kept terms and a Gram basis chosen from
+    them loses nothing.  The Gram product cannot produce the dropped terms, so the coefficient
+    equations of the identity force them to zero.  When no instance can be SOS everything is kept
+    (the solver then reports the program infeasible).  Diagonal consistency alone would end at
+    the same basis (an odd point is never a ``2α``); trimming makes the Newton step itself tight.
+    """
+    exponents = np.asarray(exponents, dtype=np.int64)
+    degrees = exponents.sum(axis=1)
+    top = admissible_degree(degrees, fixed)
+    if top is None:
+        return np.ones(degrees.size, dtype=bool)
+    return degrees <= top
 
 
 def in_hull(points: np.ndarray, targets: np.ndarray) -> np.ndarray:

@@ -22,7 +22,7 @@ import sympy as sp
 
 from ..poly import monomials as mono
 from ..poly.errors import VariableError
-from .basis import MonomialBasis, full_basis, newton_basis
+from .basis import MonomialBasis, admissible_degree, full_basis, newton_basis, sos_support
 from .constraints import FreeBlock, LinearConstraint, PSDBlock, SOSConstraint
 from .errors import DegreeError, EmptyProgramError, NotSymmetricError, SOSError
 from .expression import AffineExpr, as_expr, common_program, sum_exprs
@@ -251,7 +251,12 @@ class SOSProgram:
 
     def add_sos(self, p, on: SemialgebraicSet | None = None, multiplier_degree: int | None = None,
                 name: str | None = None) -> SOSConstraint:
-        """``p`` is a sum of squares (on ``K`` when ``on`` is given, by Putinar multipliers)."""
+        """``p`` is a sum of squares (on ``K`` when ``on`` is given, by Putinar multipliers).
+
+        Terms of odd degree whose coefficients hold decision variables are allowed: the
+        coefficient equations force the ones no Gram product can produce to zero.  Only a term
+        of odd degree with a constant coefficient and no even degree above it is refused.
+        """
         name = name or f"sos{len(self.sos_constraints)}"
         e = self._expr(p, name)
         if not e.is_scalar:
@@ -275,11 +280,8 @@ class SOSProgram:
         deg = e.degree()
         g_list, h_list = on.polynomials(self.variables) if on is not None else ([], [])
         top = max([deg] + [g.degree() for g in g_list] + [h.degree() for h in h_list])
-        if on is None and deg >= 0 and deg % 2 == 1:
-            raise DegreeError(
-                f"{name}: degree {deg} is odd, so it cannot be a sum of squares "
-                f"(odd leading term {_leading_odd_term(e)}); add a set with on=... or fix the degree"
-            )
+        if on is None:
+            _check_even_degree(e, name)
         target = top + (top % 2)
         parts = [e]  # the identity  e - Σ g σ - Σ h Λ - σ0 = 0, summed once at the end
         multipliers, eq_multipliers = [], []
@@ -350,11 +352,15 @@ class SOSProgram:
                 "the program has no constraints and no objective; add_sos / add_psd / add_inequality first"
             )
 
-    def solve(self, solver: str = "clarabel", **options):
-        """Solve with cvxpy; see :func:`sos_sim.sos.solve.solve_program` for the options."""
+    def solve(self, solver: str = "clarabel", *, time_limit: float | None = None, **options):
+        """Solve with cvxpy; see :func:`sos_sim.sos.solve.solve_program` for the options.
+
+        ``time_limit`` is in seconds per solver attempt (``None``: a default from the program's
+        size, 0 or ``math.inf``: none).
+        """
         from .solve import solve_program
 
-        return solve_program(self, solver=solver, **options)
+        return solve_program(self, solver=solver, time_limit=time_limit, **options)
 
 
 # ---------------------------------------------------------------------- helpers
@@ -396,11 +402,43 @@ def _upper_rows(e: AffineExpr) -> sps.csr_matrix:
     return e.L[rows]
 
 
+def _fixed_entries(e: AffineExpr) -> np.ndarray:
+    """``(T, S)`` mask of coefficients that are non-zero constants (free of decision variables)."""
+    L = sps.csr_matrix(e.L)
+    constant = np.asarray(L[:, 0].toarray()).reshape(-1) != 0
+    free_of_decisions = np.diff(sps.csr_matrix(L[:, 1:]).indptr) == 0
+    return (constant & free_of_decisions).reshape(e.entry_support().shape)
+
+
 def _diagonal_supports(e: AffineExpr) -> list[np.ndarray]:
+    """Per diagonal entry, the support an SOS instance can have (see :func:`.basis.sos_support`):
+    each diagonal entry of an SOS matrix is itself SOS."""
     r = e.shape[0]
     sup = e.entry_support()
-    diag = np.arange(r) * (r + 1)
-    return [e.exponents[sup[:, d]] for d in diag]
+    fixed = _fixed_entries(e)
+    out = []
+    for d in np.arange(r) * (r + 1):
+        exps = e.exponents[sup[:, d]]
+        out.append(exps[sos_support(exps, fixed[sup[:, d], d])])
+    return out
+
+
+def _check_even_degree(e: AffineExpr, name: str) -> None:
+    """Refuse only what no choice of the decision variables can make SOS: a term of odd degree
+    with a constant coefficient and no even degree above it (``vᵀ M v`` for a matrix)."""
+    sup = e.support_terms()
+    fixed = _fixed_entries(e).any(axis=1) & sup
+    degs = e.exponents.sum(axis=1)
+    if admissible_degree(degs[sup], fixed[sup]) is not None:
+        return
+    d = int(degs[fixed].max())
+    idx = np.nonzero(fixed & (degs == d))[0][0]
+    above = " and every term above it has odd degree" if degs[sup].max() > d else ""
+    raise DegreeError(
+        f"{name}: degree {d} is odd, so it cannot be a sum of squares (odd leading term "
+        f"{_monomial_text(e.variables, e.exponents[idx])} has a constant coefficient{above}); "
+        "add a set with on=... or fix the degree"
+    )
 
 
 def _multiplier_degree(given, target, g_degree, name, which) -> int:
@@ -411,13 +449,6 @@ def _multiplier_degree(given, target, g_degree, name, which) -> int:
         return d
     d = target - g_degree
     return max(d - (d % 2), 0)
-
-
-def _leading_odd_term(e: AffineExpr) -> str:
-    sup = e.support_terms()
-    degs = e.exponents.sum(axis=1)
-    idx = np.nonzero(sup & (degs == degs[sup].max()))[0][0]
-    return _monomial_text(e.variables, e.exponents[idx])
 
 
 def _monomial_text(variables, exponents) -> str:

@@ -17,7 +17,11 @@ SOLVED = "optimal"
 
 @dataclass
 class Attempt:
-    """One call of a solver (the first try or a fallback)."""
+    """One call of a solver (the first try or a fallback).
+
+    ``time_limit`` is the limit the solver ran under, in seconds (``math.inf``: none); ``None``
+    when the attempt was recorded without one.
+    """
 
     solver: str
     scaling: str
@@ -25,6 +29,7 @@ class Attempt:
     solver_status: str | None
     message: str
     seconds: dict
+    time_limit: float | None = None
 
 
 @dataclass
@@ -46,8 +51,10 @@ class SOSResult:
     """The outcome of :meth:`SOSProgram.solve`.
 
     ``status`` is cvxpy's word (``optimal``, ``optimal_inaccurate``, ``infeasible``,
-    ``solver_error`` …); only ``optimal`` counts as solved.  ``solver_status`` is the solver's own
-    word (Clarabel's ``AlmostSolved``, ``NumericalError``, ``InsufficientProgress`` …).
+    ``solver_error`` …) or ``time_limit`` (the solver stopped on its time limit); only ``optimal``
+    counts as solved.  ``solver_status`` is the solver's own word (Clarabel's ``AlmostSolved``,
+    ``NumericalError``, ``InsufficientProgress``, ``MaxTime`` …).  ``time_limit`` is the
+    per-attempt limit of the solve in seconds (``math.inf``: none; ``None``: not recorded).
     """
 
     status: str
@@ -61,6 +68,7 @@ class SOSResult:
     attempts: list[Attempt] = field(default_factory=list)
     scaling: list[str] = field(default_factory=list)
     reports: list[ConstraintReport] = field(default_factory=list)
+    time_limit: float | None = None
 
     @property
     def solved(self) -> bool:

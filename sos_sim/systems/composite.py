@@ -82,7 +82,7 @@ class Composite:
     E: sp.Matrix
     C: sp.Matrix
     D: sp.Matrix
-    embedding: np.ndarray
+    embedding: np.ndarray | None
     embedding_default: bool
 
     n = property(lambda self: len(self.x), doc="n1 + n2")
@@ -115,11 +115,16 @@ class Composite:
         return np.diag([1.0] * self.p + [float(eta)] * self.qd)
 
     def to_dict(self, domain: Domain | None = None) -> dict[str, Any]:
-        """The certificate-format ``problem`` entry (embedding written when n1 != n2)."""
+        """The certificate-format ``problem`` entry.
+
+        The embedding is written when n1 != n2 or it was given, and omitted when there is none
+        (n2 < n1 without P: the certificate then holds no P, and ``simulate`` needs one).
+        """
         out: dict[str, Any] = {"sigma1": self.sigma1.to_dict(), "sigma2": self.sigma2.to_dict()}
         if domain is not None:
             out["domain"] = domain.to_dict()
-        if self.sigma1.n != self.sigma2.n or not self.embedding_default:
+        if self.embedding is not None and (self.sigma1.n != self.sigma2.n
+                                           or not self.embedding_default):
             out["embedding"] = self.embedding.tolist()
         return out
 
@@ -131,11 +136,15 @@ def _positive(**values: float) -> None:
             raise CompositeError(f"{key} must be a finite number > 0, got {value!r}")
 
 
-def _embedding(n1: int, n2: int, embedding: Any) -> tuple[np.ndarray, bool]:
+def _embedding(n1: int, n2: int, embedding: Any) -> tuple[np.ndarray | None, bool]:
+    """(P, whether P is the default [I; 0]); (None, False) when n2 < n1 and none is given.
+
+    Theorem 1's LMI does not involve P; only the driving input ud and the bound b (through the
+    target x* = (x1, P x1)) do, so a missing P is reported where those are evaluated.
+    """
     if embedding is None:
         if n2 < n1:
-            raise CompositeError(f"sigma2 has fewer states (n2 = {n2}) than sigma1 (n1 = {n1}); "
-                                 f"give the embedding P ({n2} x {n1}) for x* = (x1, P x1)")
+            return None, False
         return np.vstack([np.eye(n1), np.zeros((n2 - n1, n1))]), True
     P = np.asarray(embedding, dtype=float)
     if P.shape != (n2, n1) or not np.all(np.isfinite(P)):
@@ -145,7 +154,12 @@ def _embedding(n1: int, n2: int, embedding: Any) -> tuple[np.ndarray, bool]:
 
 
 def composite(sigma1: System, sigma2: System, embedding: Any = None) -> Composite:
-    """Build the composite system and the matrices A, B, E, C, D of Theorem 1."""
+    """Build the composite system and the matrices A, B, E, C, D of Theorem 1.
+
+    ``embedding`` (P, n2 x n1) is optional: without it P = [I; 0] when n2 >= n1
+    (``embedding_default``), and ``embedding`` is None when n2 < n1 (no default exists; the
+    matrices of Theorem 1 do not depend on P, only the driving input and the bound do).
+    """
     if sigma1.m != sigma2.m or sigma1.p != sigma2.p:
         raise CompositeError(
             f"the systems must have equal numbers of inputs and outputs: sigma1 has m = "

@@ -7,10 +7,11 @@ SOS compiler, the similarity builder or sympy -- so it does not trust the code i
 """
 
 from .errors import VerificationError
-from .sampling import corner_points, domain_bounds, sample_batches
+from .sampling import SampleSpace, corner_points, domain_bounds, sample_batches, sample_space
 from .theorem1 import ExprMatrix, PolyEval, Theorem1
 from .verifier import VerifyOptions, VerifyReport, verify_certificate
 
-__all__ = ["VerificationError", "corner_points", "domain_bounds", "sample_batches",
+__all__ = ["VerificationError", "SampleSpace", "corner_points", "domain_bounds", "sample_batches",
+           "sample_space",
            "ExprMatrix", "PolyEval", "Theorem1", "VerifyOptions", "VerifyReport",
            "verify_certificate"]

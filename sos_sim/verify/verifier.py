@@ -10,6 +10,11 @@ Pass criteria (defaults in :class:`VerifyOptions`), all at every sampled point o
     at least one point satisfies domain.constraints
     no sign(x) makes the dynamics or outputs jump across x = 0      (:mod:`.continuity`)
 
+The three tolerances are :data:`sos_sim.certificate.TOLERANCES`, the table that ``certify``'s
+own sampled re-check uses too.  Names the box leaves unbounded are drawn from the law the
+certificate records (``problem.domain.unbounded``, N(0, 1) when absent), and the report says so;
+``default_bound`` replaces that law by a uniform range.
+
 Sampling is not a proof between the points (an SOS certificate is); it is an independent
 re-check that catches a wrong or corrupted certificate.  Screening (on by default): once a
 smallest eigenvalue lam* is known, a batch is first tested with one batched Cholesky of
@@ -28,10 +33,11 @@ from typing import Any
 
 import numpy as np
 
-from ..certificate import Certificate, evaluate_many, load_certificate, read_certificate
+from ..certificate import (TOLERANCES, Certificate, evaluate_many, load_certificate,
+                           read_certificate)
 from ..certificate.expression import free_names
 from .continuity import sign_jumps
-from .sampling import domain_bounds, sample_batches
+from .sampling import sample_batches, sample_space
 from .theorem1 import Theorem1
 
 SCREEN_SLACK = 1e-12
@@ -49,10 +55,10 @@ class VerifyOptions:
     seed: int = 0
     batch_size: int = 1024        # points per evaluation (fewer for large M: <= 4M entries);
     #                               1024 beat 4096 by ~1.5x on 19 x 19 (the batch stays in cache)
-    default_bound: float | None = None  # range [-b, b] for names the box leaves unbounded
-    rel_tol: float = 1e-9
-    w_min: float = 1e-9
-    killing_tol: float = 1e-9
+    default_bound: float | None = None  # uniform [-b, b] for unbounded names (else their law)
+    rel_tol: float = TOLERANCES.eigenvalue
+    w_min: float = TOLERANCES.w_min
+    killing_tol: float = TOLERANCES.killing
     screen: bool = True
 
 
@@ -73,6 +79,8 @@ class VerifyReport:
     constants: dict[str, float]
     constants_positive: bool
     points: int                         # points checked (after the constraint filter)
+    unbounded_names: list[str]          # sampled names without a box bound
+    unbounded_law: str                  # how those were sampled ("" when there are none)
     rejected: int                       # sampled points outside domain.constraints
     sampled_names: list[str]            # names M depends on (these are sampled)
     unused_names: list[str]             # names M does not depend on (fixed; irrelevant)
@@ -91,6 +99,8 @@ class VerifyReport:
                 f"{self.min_eig_absolute:.3e} {where}; min eig W {self.min_eig_W:.3e}; "
                 f"Killing {self.killing_relative:.1e}; {self.points} points, "
                 f"{self.seconds:.2f} s")
+        if self.unbounded_law:
+            text += f"; {self.unbounded_law}"
         return text if self.passed else text + "  (" + "; ".join(self.reasons) + ")"
 
     def to_dict(self) -> dict[str, Any]:
@@ -218,8 +228,8 @@ def verify_certificate(cert: Certificate | dict | str | os.PathLike,
     """Re-check ``cert`` (a Certificate, a format-v1 dict or a path) by sampling its domain.
 
     Keyword ``overrides`` replace fields of ``options`` (e.g. ``samples=4096, seed=1``).
-    Raises CertificateError when the input cannot be read, VerificationError when it cannot
-    be checked as given (an unbounded name without ``default_bound``).
+    Raises CertificateError when the input cannot be read, VerificationError when an option
+    cannot be used (a negative ``default_bound``).
     """
     t0 = time.perf_counter()
     opts = replace(options or VerifyOptions(), **overrides)
@@ -230,7 +240,16 @@ def verify_certificate(cert: Certificate | dict | str | os.PathLike,
     sampled = [name for name in prob.names if name in model.names or
                any(name in free_names(g) for g in cons)]
     unused = [name for name in prob.names if name not in sampled]
-    lo, hi = domain_bounds(sampled, prob.domain.box, opts.default_bound)
+    law = prob.domain.unbounded
+    space = sample_space(sampled, prob.domain.box, opts.default_bound, law.scale)
+    free = [name for name in sampled if name not in prob.domain.box]
+    if not free:
+        law_text = ""
+    elif opts.default_bound is None:
+        law_text = law.describe(free)
+    else:
+        law_text = f"unbounded name(s) {', '.join(free)} sampled in [-{opts.default_bound:g}, " \
+                   f"{opts.default_bound:g}] (default_bound)"
     fixed = {name: float(np.mean(prob.domain.box.get(name, (0.0, 0.0)))) for name in unused}
 
     batch_size = max(1, min(opts.batch_size, BATCH_ELEMENTS // model.size ** 2))
@@ -238,7 +257,7 @@ def verify_certificate(cert: Certificate | dict | str | os.PathLike,
     killing, w_scale, points, rejected = 0.0, 0.0, 0, 0
     scratch: np.ndarray | None = None
     w_constant = model.W.constant
-    for batch in sample_batches(lo, hi, samples=opts.samples, random_samples=opts.random_samples,
+    for batch in sample_batches(space, samples=opts.samples, random_samples=opts.random_samples,
                                 corners=opts.corners, max_corners=opts.max_corners,
                                 seed=opts.seed, batch_size=batch_size):
         env = {name: batch[:, j] for j, name in enumerate(sampled)}
@@ -302,8 +321,8 @@ def verify_certificate(cert: Certificate | dict | str | os.PathLike,
                        f"{m_min.value:.3e} < -{opts.rel_tol:g}")
     if w_min.value < opts.w_min:
         reasons.append(f"W is not >= {opts.w_min:g} I: smallest eigenvalue {w_min.value:.3e}")
-    for jump in sign_jumps(cert, {n: (float(a), float(b)) for n, a, b in zip(sampled, lo, hi)},
-                           opts.seed):
+    ranges = space.ranges()
+    for jump in sign_jumps(cert, {n: ranges[j] for j, n in enumerate(sampled)}, opts.seed):
         reasons.append(f"the dynamics are not Lipschitz: {jump} (Theorem 1 does not apply)")
     if not kill_rel <= opts.killing_tol:
         reasons.append(f"Ed's columns are not Killing fields of W: residual {killing:.3e} "
@@ -313,7 +332,8 @@ def verify_certificate(cert: Certificate | dict | str | os.PathLike,
         min_eig_absolute=abs_eig, scale=scale, worst_point=worst, min_eig_W=w_min.value,
         worst_point_W=as_point(w_min.index) if not w_constant else {},
         killing_residual=killing, killing_relative=kill_rel, constants=c,
-        constants_positive=positive, points=points, rejected=rejected, sampled_names=sampled,
+        constants_positive=positive, points=points, unbounded_names=free,
+        unbounded_law=law_text, rejected=rejected, sampled_names=sampled,
         unused_names=unused, matrix_size=model.size,
         tolerances={"rel_tol": opts.rel_tol, "abs_tol": opts.rel_tol * scale
                     if math.isfinite(scale) else math.nan, "w_min": opts.w_min,

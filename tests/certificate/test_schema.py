@@ -141,10 +141,39 @@ def test_matrix_variable_and_exponent_checks(factories):
     for bad in (-1, 1.0, True, 65):
         refuse(edit(factories.trig(), ("W", "terms", 1, "exponent"), [bad]),
                "$.W.terms[1].exponent[0]", "an integer from 0 to 64")
-    refuse(edit(factories.trig(), ("problem", "embedding"), MISSING), "$.problem.embedding",
-           "required when the systems have different numbers of states")
     refuse(edit(factories.trig(), ("problem", "embedding"), [[1.0, 0.0]]), "$.problem.embedding",
            "a 2 x 1 matrix")
+
+
+def test_embedding_is_optional_whatever_the_sizes(factories):
+    """The claim does not involve P: absent (or null) it is None, for n2 > n1 and n2 < n1."""
+    for value in (MISSING, None):
+        assert validate_certificate(edit(factories.trig(), ("problem", "embedding"),
+                                         value)).problem.embedding is None
+    cert = validate_certificate(three_vs_two(factories))
+    assert cert.problem.sizes["n1"] == 3 and cert.problem.sizes["n2"] == 2
+    assert cert.problem.embedding is None
+    P = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]
+    given = validate_certificate(three_vs_two(factories, embedding=P)).problem.embedding
+    assert given.tolist() == P
+    refuse(three_vs_two(factories, embedding=[[1.0, 0.0], [0.0, 1.0], [0.0, 0.0]]),
+           "$.problem.embedding", "a 2 x 3 matrix (2 rows)")
+    refuse(three_vs_two(factories, embedding=[[1.0, 0.0], [0.0, 1.0]]), "$.problem.embedding[0]",
+           "a row of 3 numbers")
+    refuse(three_vs_two(factories, embedding=[[1.0, 0.0, "x"], [0.0, 1.0, 0.0]]),
+           "$.problem.embedding[0][2]", "a finite number")
+
+
+def three_vs_two(factories, **problem_extra):
+    s1 = factories.system(["x1", "x2", "x3"], ["u1"], ["-x1 + x2", "-x2 + x3", "-x3 + u1"],
+                          ["x1"])
+    s2 = factories.system(["z1", "z2"], ["u2"], ["-z1 + z2", "-z2 + u2"], ["z1"],
+                          driving=[["1", "0"], ["0", "1"]])
+    # the schema only: W = I, Y = 0 (tests/simulate/test_embedding.py has one that verifies)
+    return factories.certificate(s1, s2, factories.constant_matrix(np.eye(5)),
+                                 factories.constant_matrix(np.zeros((2, 5))),
+                                 box={k: [-1, 1] for k in ("x1", "x2", "x3", "z1", "z2")},
+                                 **problem_extra)
 
 
 def test_symmetry_tolerance_and_symmetrisation(factories):

@@ -316,16 +316,48 @@ def test_congruence_proves_a_mixed_magnitude_pd_matrix(backend):
         assert "strictly diagonally dominant" in c.reason
 
 
+def coupled_pd(n=10, coupling=1):
+    """D (I + coupling·J) D with J all ones and D a rational diagonal of mixed magnitudes, as
+    exact Fractions: comfortably definite (eigenvalues of I + cJ: 1 and 1 + c·n), far from
+    diagonally dominant (each row's off-diagonal mass is about c(n - 1) against a diagonal of
+    about 1 + c after any near-Jacobi scaling)."""
+    d = [Fraction(2 * k + 1, 3 ** (k % 4)) * (1000 if k % 3 == 0 else 1) for k in range(n)]
+    return [[d[i] * d[j] * (coupling + (1 if i == j else 0)) for j in range(n)]
+            for i in range(n)]
+
+
 def test_congruence_second_round_rescues_an_inaccurate_first_factor(backend):
-    H = [[Fraction(1, i + j + 1) for j in range(14)] for i in range(14)]  # cond ~ 1e19
-    first = L.definite_by_congruence(H, rounds=1, backend=backend)
-    assert not first.proved and first.margin < 0 and "after 1 round" in first.reason
-    c = L.definite_by_congruence(H, rounds=2, backend=backend)
-    assert c.proved and c.rounds == 2
+    """Round 2 re-factorises the exact B = K A Kᵀ of round 1, so a first float factor that is
+    wrong (here: deliberately blind to every off-diagonal entry) is absorbed.
+
+    The bad first factor is made deterministic through ``A_float`` (used only for round 1): a
+    diagonal matrix, whose float Cholesky factor is diagonal on every LAPACK, so K₁ = I exactly
+    and round 1 checks A itself, which is exactly not diagonally dominant.  Round 2 factorises
+    the exact B, a well-conditioned matrix (condition ~ 1 + n after the diagonal scaling),
+    which any float Cholesky handles accurately."""
+    A = coupled_pd()
+    n = len(A)
+    assert L.ldl_psd(A, backend=backend).definite  # the truth, decided exactly
+    blind = np.diag([float(A[i][i]) for i in range(n)])
+
+    first = L.definite_by_congruence(A, blind, rounds=1, backend=backend)
+    assert not first.proved and first.rounds == 1
+    assert first.margin is not None and first.margin < 0 and "after 1 round" in first.reason
+
+    c = L.definite_by_congruence(A, blind, rounds=2, backend=backend)
+    assert c.proved and c.rounds == 2 and 0 < c.margin <= 1
+    assert "round 2" in c.reason
+    # the default (DEFAULT_ROUNDS = 2) gets the same rescue, and a good first factor needs
+    # no second round at all
+    assert L.DEFAULT_ROUNDS >= 2 and L.definite_by_congruence(A, blind, backend=backend).proved
+    assert L.definite_by_congruence(A, backend=backend).rounds == 1
 
 
 def test_congruence_proves_hilbert_matrices(backend):
-    for n in (6, 12):
+    # up to n = 10 (condition ~ 6e12 after Jacobi scaling, a thousand times below 1/eps):
+    # from n = 12 (~ 6e15) the float Cholesky is at the edge of breaking down, and whether
+    # it does depends on the LAPACK build, not on the congruence test
+    for n in (6, 10):
         H = [[Fraction(1, i + j + 1) for j in range(n)] for i in range(n)]
         assert L.definite_by_congruence(H, backend=backend).proved
 

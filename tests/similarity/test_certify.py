@@ -12,12 +12,14 @@ import numpy as np
 import pytest
 import sympy as sp
 
+from sos_sim.similarity.objective import readable_eta
 from sos_sim.similarity import KillingError, MethodError, ObjectiveError, certify
 from sos_sim.systems import Domain, System
 
 pytestmark = pytest.mark.solver
 
 BOX = Domain(box={"x1": (-1, 1)})
+ONES = {"gamma": 1.0, "delta": 1.0, "mu": 1.0, "eta": 1.0}  # feasibility at given constants
 
 
 def _recheck(independent, s1, s2, domain, result):
@@ -29,15 +31,28 @@ def _recheck(independent, s1, s2, domain, result):
 def test_reflexivity_linear(systems, independent):
     """Proposition 1: a contracting linear system is similar to itself."""
     s1, s2 = systems.linear("1"), System(["x2"], ["u2"], ["-x2 + u2"], ["x2"], driving=[[1]])
-    r = certify(s1, s2)
+    r = certify(s1, s2, fixed=ONES)
     assert r.status == "certified" and r.certified and r.is_proof
     assert r.details["schur"] == "full" and r.details["lmi_size"] == 4 and r.details["full_size"] == 6
-    assert set(r.constants) == {"gamma", "delta", "mu", "eta"}
-    assert any("default" in n for n in r.notes)
+    assert r.constants == ONES and r.details["objective"].startswith("feasibility at")
     assert r.check.passed and r.check.min_eigenvalue > 0
     assert _recheck(independent, s1, s2, Domain(), r) > 0
     assert r.W.shape == (2, 2) and r.Y.shape == (1, 2)
     assert np.all(np.linalg.eigvalsh(r.W.coefficients.sum(axis=0)) >= 1e-6 * (1 - 1e-6))
+
+
+def test_reflexivity_with_no_constants_given(systems, independent):
+    """Proposition 1 for three contracting systems, each against a disturbed copy of itself,
+    with no constants given at all."""
+    for f in ("-x - x**3 + u", "-2*x + 0.5*sin(x) + u", "-x - x*abs(x) + u"):
+        s1 = System(["x1"], ["u1"], [f.replace("x", "x1").replace("u", "u1")], ["x1"])
+        s2 = System(["x2"], ["u2"], [f.replace("x", "x2").replace("u", "u2") + " + d2"],
+                    ["x2"], disturbances=["d2"], driving=[[1]])
+        dom = Domain({"x1": (-1, 1), "x2": (-1, 1)})
+        r = certify(s1, s2, dom)
+        assert r.certified, (f, r.diagnosis)
+        assert r.details["objective"].startswith("minimise gamma + delta + mu at eta = ")
+        assert _recheck(independent, s1, s2, dom, r) > -1e-9
 
 
 def test_nonlinear_pair_by_putinar(systems, independent):
@@ -54,7 +69,7 @@ def test_nonlinear_pair_by_putinar(systems, independent):
 def test_vertex_method(systems, independent):
     """x1 enters M only as x1²: its range [0, 1] has two exact end points, no SOS needed."""
     s1, s2 = systems.cubic(), systems.driven()
-    r = certify(s1, s2, BOX, method="vertex")
+    r = certify(s1, s2, BOX, method="vertex", fixed=ONES)
     assert r.status == "certified" and r.method == "vertex" and r.is_proof
     assert r.details["vertices"] == {"x1": ["even", [0.0, 1.0]]}
     assert r.details["lmi_kinds"] == ["psd"] and r.details["n_lmis"] == 2
@@ -132,11 +147,40 @@ def test_minimize_gamma_at_fixed_eta(systems, independent):
     assert smaller.status != "certified"
 
 
-def test_eta_default_is_fixed_and_recorded(systems):
+def test_eta_not_given_is_chosen_and_recorded(systems):
     r = certify(systems.cubic(), systems.driven(), BOX, minimize="gamma",
                 fixed={"delta": 1.0, "mu": 1.0}, check_points=0)
-    assert r.status == "certified" and r.constants["eta"] == 1.0
-    assert any("eta was not given" in n and "degenerate" in n for n in r.notes)
+    assert r.status == "certified"
+    search = r.details["eta_search"]
+    assert r.constants["eta"] == readable_eta(search["eta"]) <= search["eta"]
+    assert "at eta = " in r.summary().splitlines()[0]
+    assert r.certificate()["method"]["objective"].startswith("minimise gamma at eta = ")
+    assert any("was chosen by a first program" in n for n in r.notes)
+
+
+def test_no_constants_at_all_minimises_their_sum(systems, independent):
+    s1, s2 = systems.cubic(), systems.driven()
+    r = certify(s1, s2, BOX)
+    assert r.status == "certified" and r.details["objective"].startswith(
+        "minimise gamma + delta + mu at eta = ")
+    _recheck(independent, s1, s2, BOX, r)
+
+
+def test_given_gamma_delta_mu_maximise_eta(systems):
+    r = certify(systems.cubic(), systems.driven(), BOX, fixed={"gamma": 0.5, "delta": 0.1,
+                                                               "mu": 0.1}, check_points=0)
+    assert r.status == "certified" and r.details["objective"].startswith("maximise eta")
+    assert any("eta was not given" in n for n in r.notes)
+
+
+def test_no_constants_anywhere_says_so_when_the_class_is_empty():
+    """Σ1 contracts, but Σ2 cannot follow its output with this Ed on this box: no constants
+    exist in the searched class, and the answer says so in those words."""
+    s1 = System(["x1"], ["u1"], ["-x1 + u1"], ["x1"])
+    s2 = System(["x2", "x3"], ["u2"], ["x3", "x2 + u2"], ["x2"], driving=[["0"], ["0"]])
+    r = certify(s1, s2, Domain({"x1": (-1, 1), "x2": (-1, 1), "x3": (-1, 1)}), check_points=0)
+    assert r.status == "infeasible"
+    assert "no certificate exists in the searched class" in r.diagnosis
 
 
 def test_maximize_eta(systems, independent):
@@ -190,7 +234,7 @@ def test_names_and_states_validation(systems):
 
 
 def test_certificate_dict(systems):
-    r = certify(systems.cubic(), systems.driven(), BOX)
+    r = certify(systems.cubic(), systems.driven(), BOX, fixed=ONES)
     cert = r.certificate()
     assert cert["format"] == "sos-sim/similarity-certificate" and cert["version"] == 1
     assert cert["W"]["shape"] == [2, 2] and cert["Y"]["shape"] == [1, 2]
@@ -256,12 +300,25 @@ def test_bisection_agrees_with_the_direct_optimum(systems, independent):
 def test_trade_off_curve(systems):
     from sos_sim.similarity import trade_off
 
-    rs = trade_off(systems.cubic(), systems.driven(), BOX, etas=[0.01, 0.1],
-                   fixed={"mu": 0.1}, minimize="gamma+delta", check_points=0)
-    assert [r.status for r in rs] == ["certified", "certified"]
-    cost = [r.constants["gamma"] + r.constants["delta"] for r in rs]
-    assert cost[0] <= cost[1] * (1 + 1e-4)  # a cheaper driving input (smaller η) costs less
-    assert [r.constants["eta"] for r in rs] == [0.01, 0.1]
+    curve = trade_off(systems.cubic(), systems.driven(), BOX, etas=[0.01, 0.1],
+                      fixed={"mu": 0.1}, minimize="gamma+delta", check_points=0)
+    assert [r.status for r in curve.results] == ["certified", "certified"]
+    assert curve.etas == [0.1, 0.01]  # largest first, each warm-started from its neighbour
+    cost = [row["objective"] for row in curve.rows()]
+    assert cost[1] <= cost[0] * (1 + 1e-4)  # a cheaper driving input (smaller η) costs less
+    assert [r.constants["eta"] for r in curve.results] == [0.1, 0.01]
+
+
+def test_trade_off_finds_its_own_range(systems, tmp_path):
+    from sos_sim.similarity import trade_off
+
+    curve = trade_off(systems.cubic(), systems.driven(), BOX, points=4, check_points=0)
+    assert curve.eta_found > 0 and len(curve.results) == 4
+    assert curve.etas[0] == pytest.approx(10 * curve.eta_found)
+    assert len(curve.certified) >= 3
+    paths = curve.write(tmp_path)
+    assert {"csv", "json"} <= set(paths)
+    assert len(list(tmp_path.glob("eta=*.json"))) == len(curve.certified)
 
 
 @pytest.mark.parametrize("method", ["sos", "grid"])
@@ -298,7 +355,7 @@ def test_progress_is_logged_on_the_sos_sim_logger(systems, caplog):
 
     with caplog.at_level(logging.INFO, logger="sos_sim"):
         r = certify(systems.cubic(), systems.driven(), BOX, method="grid", grid=41,
-                    check_points=100)
+                    check_points=100, fixed=ONES)
     assert r.status == "grid_feasible"
     records = [rec for rec in caplog.records if rec.name.startswith("sos_sim.")]
     assert all(rec.levelno == logging.INFO for rec in records)

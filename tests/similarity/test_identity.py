@@ -66,6 +66,22 @@ def _terms(poly: dict) -> dict[tuple, np.ndarray]:
     return out
 
 
+def _assert_terms_close(got: dict, want: dict, *, rtol: float = 1e-9,
+                        atol: float = 1e-12) -> None:
+    """Every monomial's coefficient matrix agrees (a monomial missing on one side counts as
+    zero there): an explicit element-wise comparison, since pytest.approx does not compare
+    dictionaries of arrays / nested lists element by element."""
+    bad = []
+    for key in sorted(set(got) | set(want)):
+        g = np.asarray(got.get(key, 0.0), dtype=float)
+        w = np.asarray(want.get(key, 0.0), dtype=float)
+        if np.shape(g) != np.shape(w) and g.ndim and w.ndim:
+            bad.append(f"{key}: shape {np.shape(g)} != {np.shape(w)}")
+        elif not np.allclose(g, w, rtol=rtol, atol=atol):
+            bad.append(f"{key}: {g.tolist()} != {w.tolist()}")
+    assert not bad, "coefficients differ: " + "; ".join(bad)
+
+
 def _gram_terms(basis: dict, gram, r: int) -> dict[tuple, np.ndarray]:
     blocks = np.asarray(basis["blocks"], dtype=int)
     exps = np.asarray(basis["exponents"], dtype=int).reshape(blocks.size, -1)
@@ -202,8 +218,8 @@ def test_pvtol_identity_records_congruence_schur_rows_and_vertices(pvtol):
     for lmi in ident["lmis"]:
         assert lmi["kind"] == "sos" and lmi["matrix"]["shape"] == [14, 14]
         (eq,) = lmi["equalities"]  # the circle s² + c² − 1 = 0
-        assert _terms(eq["h"]) == pytest.approx({(2, 0): [[1.0]], (0, 2): [[1.0]],
-                                                 (0, 0): [[-1.0]]})
+        _assert_terms_close(_terms(eq["h"]), {(2, 0): [[1.0]], (0, 2): [[1.0]],
+                                              (0, 0): [[-1.0]]})
         assert len(lmi["inequalities"]) == 2  # the arc of th in [-pi/3, pi/3]
         assert _identity_error(lmi) < 1e-7
         assert _congruence_error(cert, lmi) < 1e-7
@@ -221,7 +237,8 @@ def test_pvtol_certificate_reads_and_verifies_with_the_field(pvtol, tmp_path):
 
 def test_vertex_only_records_are_psd_without_gram():
     s1, s2 = _pair()
-    result = certify(s1, s2, BOX, method="vertex", check_points=200)
+    result = certify(s1, s2, BOX, method="vertex", check_points=200,
+                     fixed={"gamma": 1.0, "delta": 1.0, "mu": 1.0, "eta": 1.0})
     assert result.status == "certified"
     ident = result.certificate()["sos_identity"]
     assert ident["variables"] == [] and ident["meaning"] == {"x1": "x1"}
@@ -235,7 +252,8 @@ def test_vertex_only_records_are_psd_without_gram():
 
 def test_theorem3_route_records_its_stage_2_program():
     s1, s2 = _pair()
-    result = certify(s1, s2, BOX, route="theorem3", check_points=0)
+    result = certify(s1, s2, BOX, route="theorem3", check_points=0,
+                     fixed={"gamma": 1.0, "delta": 1.0, "mu": 1.0, "eta": 1.0})
     assert result.status == "certified"
     ident = result.certificate()["sos_identity"]
     assert ident["route"] == "theorem3" and ident["full_size"] == 6

@@ -25,5 +25,5 @@ def test_save_refuses_an_uncertified_result(tmp_path):
     s2 = System(["x2"], ["u2"], ["-x2 + u2"], ["x2"], driving=[["1"]])
     res = certify(s1, s2, Domain({"x1": (-1, 1), "x2": (-1, 1)}),
                   fixed={"gamma": 1.0, "delta": 1.0, "mu": 1.0, "eta": 0.1})
-    with pytest.raises(ValueError, match="only a certified result"):
+    with pytest.raises(ValueError, match="not certified"):
         res.save(tmp_path / "never.json")

@@ -3,12 +3,14 @@
 import importlib.util
 import json
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from sos_sim.simulate import DomainWarning, simulate
+from sos_sim.simulate.run import EarlyStopWarning
 from sos_sim.simulate import plot as plot_module
 from sos_sim.simulate.signals import as_signal
 
@@ -146,3 +148,78 @@ def test_plot_without_matplotlib_says_how_to_install(monkeypatch, tmp_path):
     monkeypatch.setattr(plot_module.importlib.util, "find_spec", lambda name: None)
     with pytest.raises(ImportError, match=r"pip install 'sos-sim\[plot\]'"):
         plot_module.plot_outputs(None, tmp_path / "x.png")
+
+
+def unstable(box=1e9):
+    """The matched pair with Σ1 mutated to x1' = x1 + u1 + d1 (pole +1)."""
+    cert = pair.certificate(**pair.MATCHED, box=box)
+    cert["problem"]["sigma1"]["dynamics"] = ["x1 + u1 + d1"]
+    return cert
+
+
+def test_an_unstable_system_stops_where_the_state_norm_crosses_the_bound():
+    with pytest.warns(EarlyStopWarning, match=r"state norm exceeded 1e6 at t = 13\.76\d*: the "
+                                              r"system blew up"):
+        result = simulate(unstable(), 1000.0, x1_0=1.0)
+    # x1 = e^t, x2 = (2 e^-2t + e^t) / 3 (ud = x1 − x2): ‖x‖ ≈ e^t √(10/9) reaches 1e6 at
+    t_stop = np.log(1e6) - 0.5 * np.log(10 / 9)
+    assert result.stop_reason == "blowup" and result.stopped_early
+    assert result.t[-1] == pytest.approx(t_stop, rel=1e-6)
+    assert np.hypot(result.x1[-1, 0], result.x2[-1, 0]) == pytest.approx(1e6, rel=1e-6)
+    np.testing.assert_array_equal(result.t[:-1], [0.0, 5.0, 10.0])   # the grid, then the stop
+    assert len(result.lhs) == len(result.ud) == len(result.inside) == len(result.t)
+    assert not result.holds()[-1] and result.inside.all()
+    assert "STOPPED EARLY: state norm exceeded 1e6" in result.summary()
+    out = json.loads(json.dumps(result.to_dict(), allow_nan=False))
+    assert out["stopped_early"] and out["t_final"] == 1000.0
+    assert out["stop"]["reason"] == "blowup" and out["stop"]["t"] == result.t[-1]
+    assert out["limits"] == {"blowup": 1e6, "max_seconds": 60.0}
+    assert out["warnings"] == [result.stop_message] and out["series"]["t"][-1] == result.t[-1]
+
+
+def test_the_blowup_bound_is_a_keyword_and_none_disables_it():
+    with pytest.warns(EarlyStopWarning, match=r"state norm exceeded 1000 at t = 6\.85"):
+        low = simulate(unstable(), 1000.0, x1_0=1.0, blowup=1e3)
+    assert low.t[-1] == pytest.approx(np.log(1e3) - 0.5 * np.log(10 / 9), rel=1e-5)
+    free = simulate(unstable(), 20.0, x1_0=1.0, blowup=None, n_samples=5)
+    assert free.t[-1] == 20.0 and free.x1[-1, 0] > 1e8 and not free.stopped_early
+    assert free.to_dict()["limits"]["blowup"] is None and free.to_dict()["stop"] is None
+    with pytest.raises(ValueError, match="initial state has norm .* >= blowup = 1e6"):
+        simulate(unstable(), 1.0, x1_0=2e6)
+    with pytest.raises(ValueError, match="max_seconds must be positive"):
+        simulate(unstable(), 1.0, max_seconds=0.0)
+
+
+def test_a_tiny_wall_clock_budget_stops_a_long_run():
+    with pytest.warns(EarlyStopWarning, match=r"wall-clock limit of 0\.001 s reached at t = "):
+        result = simulate(pair.certificate(**pair.MATCHED), 1e6, u1="sin(t)", max_seconds=1e-3,
+                          n_samples=11)
+    assert result.stop_reason == "max_seconds" and 0.0 <= result.t[-1] < 1e6
+    assert result.holds().all()
+    out = json.loads(json.dumps(result.to_dict(), allow_nan=False))
+    assert out["stop"]["reason"] == "max_seconds" and out["limits"]["max_seconds"] == 1e-3
+    assert "STOPPED EARLY: wall-clock limit of 0.001 s" in result.summary()
+
+
+def test_a_slow_step_cannot_outlast_the_budget():
+    """Past the budget the right-hand side stops evaluating the systems, so the step in progress
+    ends at once (RK45 without that: 8 calls of 50 ms here, instead of 3)."""
+    calls = []
+
+    def slow(t):
+        calls.append(t)
+        time.sleep(0.05)
+        return 0.0
+
+    with pytest.warns(EarlyStopWarning, match="wall-clock limit of 0.12 s"):
+        result = simulate(pair.certificate(**pair.MATCHED), 100.0, u1=slow, max_seconds=0.12,
+                          n_samples=2, method="RK45")
+    assert len(calls) - len(result.t) <= 4            # the rest: one call per sample
+
+
+def test_runs_within_the_limits_record_them_and_do_not_stop():
+    result = simulate(pair.certificate(**pair.MATCHED), 2.0, u1="sin(t)", n_samples=5)
+    assert result.t[-1] == 2.0 and len(result.t) == 5 and result.stop_reason is None
+    assert (result.blowup, result.max_seconds, result.t_final) == (1e6, 60.0, 2.0)
+    assert not result.warnings and "STOPPED" not in result.summary()
+    assert result.to_dict()["limits"] == {"blowup": 1e6, "max_seconds": 60.0}

@@ -19,16 +19,20 @@ def program():
     return prog, t
 
 
-def scripted(outcomes):
-    """A replacement for ``_run`` that returns the given (status, word, has_point) in turn."""
+def scripted(outcomes, limits=None):
+    """A replacement for ``_run`` that returns the given (status, word, has_point[, seconds]) in
+    turn; the time limit each call was given is appended to ``limits``."""
     calls = []
 
-    def fake_run(prog, solver, mode, pre, verbose, options):
-        status, word, has_point = outcomes[len(calls)]
+    def fake_run(prog, solver, mode, pre, verbose, options, limit=None):
+        status, word, has_point, *spent = outcomes[len(calls)]
         calls.append((solver, mode, pre is not None))
+        if limits is not None:
+            limits.append(limit)
         z = np.r_[1.0, np.zeros(prog.n_cols - 1)] if has_point else None
-        seconds = {"compile": 0.0, "canonicalize": 0.0, "solve": 0.0}
-        return Attempt(solver, mode, status, word, "", seconds), z, None, solve_mod.make_scaling(prog, mode)
+        seconds = {"compile": 0.0, "canonicalize": 0.0, "solve": spent[0] if spent else 0.0}
+        attempt = Attempt(solver, mode, status, word, "", seconds, limit)
+        return attempt, z, None, solve_mod.make_scaling(prog, mode)
 
     return fake_run, calls
 

@@ -107,8 +107,45 @@ def test_embedding_errors():
         composite(sigma1(), pvtol(), embedding=np.ones((4, 6)))
     undriven = pvtol().to_dict()
     undriven.pop("driving")
-    with pytest.raises(CompositeError, match=r"fewer states \(n2 = 4\).*\(n1 = 6\)"):
-        composite(System.from_dict(undriven), sigma1())
+    with pytest.raises(CompositeError, match=r"must be a finite 4 x 6 matrix.*\(6, 4\)"):
+        composite(System.from_dict(undriven), sigma1(), embedding=np.ones((6, 4)))
+
+
+def chain3() -> System:
+    return System(["x1", "x2", "x3"], ["u1"], ["-x1 + x2", "-x2 + x3", "-x3 + u1"], ["x1"])
+
+
+def model2() -> System:
+    return System(["z1", "z2"], ["u2"], ["-z1 + z2", "-z2 + u2"], ["z1"],
+                  driving=[["1", "0"], ["0", "1"]])
+
+
+def test_fewer_states_in_sigma2_needs_no_embedding():
+    """Theorem 1's matrices do not involve P: n2 < n1 without P is a composite with none."""
+    c = composite(chain3(), model2())
+    assert c.embedding is None and not c.embedding_default
+    assert (c.n, c.qd) == (5, 2)
+    assert num(c.A, {}).tolist() == [[-1, 1, 0, 0, 0], [0, -1, 1, 0, 0], [0, 0, -1, 0, 0],
+                                     [0, 0, 0, -1, 1], [0, 0, 0, 0, -1]]
+    assert num(c.E, {}).tolist() == [[0, 0], [0, 0], [0, 0], [1, 0], [0, 1]]
+    assert num(c.C, {}).tolist() == [[1, 0, 0, -1, 0], [0] * 5, [0] * 5]
+    problem = c.to_dict(Domain({"x1": (-1, 1)}))
+    assert "embedding" not in problem and set(problem) == {"sigma1", "sigma2", "domain"}
+    # a given P is kept and written, as before
+    P = [[1, 0, 0], [0, 1, 0]]
+    c2 = composite(chain3(), model2(), embedding=P)
+    assert not c2.embedding_default and c2.embedding.tolist() == P
+    assert c2.to_dict()["embedding"] == P
+    assert np.array_equal(num(c2.A, {}), num(c.A, {}))
+
+
+def test_equal_sizes_keep_the_identity_default_and_omit_it():
+    s2 = System(["z1", "z2", "z3"], ["u2"], ["-z1 + z2", "-z2 + z3", "-z3 + u2"], ["z1"],
+                driving=[["1"], ["0"], ["0"]])
+    c = composite(chain3(), s2)
+    assert c.embedding_default and np.array_equal(c.embedding, np.eye(3))
+    assert "embedding" not in c.to_dict()
+    assert composite(chain3(), s2, embedding=2 * np.eye(3)).to_dict()["embedding"][0] == [2, 0, 0]
 
 
 def test_name_clashes_are_refused_and_renamed():

@@ -5,13 +5,19 @@ import warnings
 import numpy as np
 import pytest
 
-from sos_sim.verify import VerificationError, corner_points, domain_bounds, sample_batches
+from sos_sim.verify import (VerificationError, corner_points, domain_bounds, sample_batches,
+                            sample_space)
+
+
+def _box(lo, hi):
+    return sample_space([f"v{j}" for j in range(len(lo))],
+                        {f"v{j}": (a, b) for j, (a, b) in enumerate(zip(lo, hi))}, None)
 
 
 def test_bounds_from_box_or_default():
     lo, hi = domain_bounds(["a", "b"], {"a": (-1.0, 2.0)}, 5.0)
     assert lo.tolist() == [-1.0, -5.0] and hi.tolist() == [2.0, 5.0]
-    with pytest.raises(VerificationError, match="does not bound b, on which M"):
+    with pytest.raises(VerificationError, match="does not bound b"):
         domain_bounds(["a", "b"], {"a": (-1.0, 2.0)}, None)
     with pytest.raises(VerificationError, match="finite and >= 0"):
         domain_bounds(["b"], {}, float("inf"))
@@ -33,9 +39,9 @@ def test_batches_are_seeded_bounded_and_warning_free():
     kw = dict(samples=3000, random_samples=1000, corners=True, max_corners=4096, batch_size=700)
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # scipy warns when Sobol prefixes are not powers of two
-        a = list(sample_batches(lo, hi, seed=1, **kw))
-    b = list(sample_batches(lo, hi, seed=1, **kw))
-    c = list(sample_batches(lo, hi, seed=2, **kw))
+        a = list(sample_batches(_box(lo, hi), seed=1, **kw))
+    b = list(sample_batches(_box(lo, hi), seed=1, **kw))
+    c = list(sample_batches(_box(lo, hi), seed=2, **kw))
     pts = np.concatenate(a)
     assert all(len(x) <= 700 for x in a)
     assert len(pts) == 1 + 4 + 4096 + 1000  # centre, corners, Sobol (rounded up), random
@@ -49,6 +55,35 @@ def test_batches_are_seeded_bounded_and_warning_free():
 
 
 def test_no_sampled_names_gives_one_point():
-    out = list(sample_batches(np.zeros(0), np.zeros(0), samples=100, random_samples=10,
+    out = list(sample_batches(_box([], []), samples=100, random_samples=10,
                               corners=True, max_corners=10, seed=0, batch_size=8))
     assert [x.shape for x in out] == [(1, 0)]
+
+
+def test_corners_are_exactly_the_box_bounds():
+    lo, hi = np.array([-1.0471975511965976, 0.1]), np.array([1.0471975511965976, 0.7])
+    pts = np.concatenate(list(sample_batches(_box(lo, hi), samples=8, random_samples=0,
+                                             corners=True, max_corners=16, seed=0,
+                                             batch_size=64)))
+    assert {tuple(p) for p in pts[1:5]} == {(a, b) for a in (lo[0], hi[0]) for b in (lo[1], hi[1])}
+
+
+def test_unbounded_names_follow_the_normal_law():
+    space = sample_space(["a", "b"], {"a": (0.0, 1.0)}, None, scale=2.0)
+    assert space.normal.tolist() == [False, True]
+    pts = np.concatenate(list(sample_batches(space, samples=4096, random_samples=4096,
+                                             corners=True, max_corners=16, seed=3,
+                                             batch_size=1000)))
+    assert (pts[:, 0] >= 0).all() and (pts[:, 0] <= 1).all() and np.isfinite(pts).all()
+    assert pts[0].tolist() == [0.5, 0.0]
+    assert sorted({round(float(v), 9) for v in pts[1:5, 1]}) == [-6.0, 6.0]  # ±3 s
+    tail = pts[5:, 1]
+    assert abs(tail.mean()) < 0.1 and abs(tail.std() - 2.0) < 0.1
+    assert space.ranges() == {0: (0.0, 1.0), 1: (-6.0, 6.0)}
+
+
+def test_a_default_bound_replaces_the_law_by_a_uniform_range():
+    space = sample_space(["a", "b"], {"a": (0.0, 1.0)}, 5.0)
+    assert not space.normal.any() and space.lo.tolist() == [0.0, -5.0]
+    with pytest.raises(VerificationError, match="scale"):
+        sample_space(["b"], {}, None, scale=0.0)

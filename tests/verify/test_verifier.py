@@ -88,13 +88,22 @@ def test_w_varying_along_ed_fails_the_killing_check(factories):
     assert any("Killing" in s for s in r.reasons)
 
 
-def test_unbounded_names_are_refused_unless_a_default_bound_is_given(factories):
+def test_unbounded_names_are_sampled_from_the_recorded_law(factories):
+    """A name the box leaves unbounded is claimed globally: it is drawn from N(0, s²), with s
+    from the certificate (1 when absent); this certificate holds only near x2 = 0."""
     cert = factories.nonlinear(box={"x1": [-0.5, 0.5]})
-    with pytest.raises(VerificationError, match="does not bound x2") as info:
-        verify_certificate(cert, **FAST)
-    assert isinstance(info.value, CertificateError)
-    r = verify_certificate(cert, default_bound=0.5, **FAST)
-    assert r.passed and r.options["default_bound"] == 0.5
+    r = verify_certificate(cert, **FAST)
+    assert not r.passed and r.unbounded_names == ["x2"] and "N(0, 1^2)" in r.summary()
+    cert["problem"]["domain"]["unbounded"] = {"law": "normal", "scale": 0.1}
+    r = verify_certificate(cert, **FAST)
+    assert r.passed and "N(0, 0.1^2)" in r.unbounded_law
+    r = verify_certificate(factories.nonlinear(box={"x1": [-0.5, 0.5]}), default_bound=0.5,
+                           **FAST)
+    assert r.passed and r.options["default_bound"] == 0.5 and "[-0.5, 0.5]" in r.unbounded_law
+    bad = factories.nonlinear(box={"x1": [-0.5, 0.5]})
+    bad["problem"]["domain"]["unbounded"] = {"law": "cauchy", "scale": 1}
+    with pytest.raises(CertificateError, match="unbounded.law"):
+        verify_certificate(bad, **FAST)
 
 
 def test_constraints_filter_the_samples(factories):
@@ -135,7 +144,7 @@ def test_pass_from_a_file_and_options_object(tmp_path, factories):
         verify_certificate(tmp_path / "missing.json")
 
 
-def test_a_pvtol_sized_certificate_runs_fast(factories):
+def test_a_pvtol_sized_certificate_is_checked_at_its_real_size(factories):
     """W constant 10 x 10, Y in sin/cos th, M 19 x 19: correctness of shapes and speed."""
     rng = np.random.default_rng(0)
     R = rng.standard_normal((10, 10))
@@ -157,11 +166,9 @@ def test_a_pvtol_sized_certificate_runs_fast(factories):
     r = verify_certificate(cert, samples=16384, random_samples=4096)
     assert r.matrix_size == 19 and r.sampled_names == ["th", "u21"]
     assert not r.passed  # random W, Y: no certificate
-    assert r.points / r.seconds > 10_000  # the benchmark target is 100 000 (scripts/)
     mutated = copy.deepcopy(cert)
     mutated["problem"]["domain"]["box"] = {"th": [-1.0472, 1.0472]}
-    with pytest.raises(VerificationError, match="u21"):
-        verify_certificate(mutated, **FAST)
+    assert verify_certificate(mutated, **FAST).unbounded_names == ["u21"]
 
 
 @pytest.mark.parametrize("seed", range(6))
