@@ -29,7 +29,7 @@ from .identity import DEFAULT_BITS, IdentityError, check_identity
 from .intervals import IntervalError, contains, enclose
 from .ldl import prove_psd
 from .lifting import NotPolynomial
-from .polynomial import ExactMatrix
+from .matrix import ExactMatrix
 from .rational import BACKEND, as_float, rational
 from .theorem1 import ExactTheorem1, rebuild
 

@@ -30,7 +30,8 @@ from ..certificate import Add, Call, Mul, Node, Num, Pow, Var
 from .intervals import IntervalError, lower_bound
 from .ldl import prove_psd
 from .lifting import LiftedRing
-from .polynomial import ExactMatrix, ExactPolynomial
+from .matrix import ExactMatrix
+from .polynomial import ExactPolynomial
 from .rational import as_float, rational, round_to_grid
 
 DEFAULT_BITS = 40

@@ -21,7 +21,8 @@ from ..certificate import Certificate, Node
 from ..certificate.model import PolyMatrix
 from .lifting import (LiftedRing, NotPolynomial, cos_name, derivative_node, sign_jumps, sin_name,
                       trig_arguments)
-from .polynomial import ExactMatrix, ExactPolynomial
+from .matrix import ExactMatrix
+from .polynomial import ExactPolynomial
 from .rational import rational
 
 

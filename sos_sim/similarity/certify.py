@@ -24,6 +24,7 @@ import sympy as sp
 
 from ..poly import PolynomialMatrix
 from ..systems import Domain, System, composite, jacobian
+from .advice import retry_hint, suggestions, without_noise
 from .build import Built, build_grid, build_symbolic, vertex_modes
 from .check import sampled_check
 from .errors import KILLING_MOVED, NOT_A_STATE, KillingError, MethodError, SimilarityError
@@ -94,27 +95,6 @@ def _y_states(comp, Y_degree, Y_variables, notes) -> list[sp.Symbol]:
         notes.append("Y may depend on every state (give Y_variables to restrict it)")
         return list(comp.x)
     return _states(Y_variables, comp, "Y_variables")
-
-
-def _suggestions(necessary: NecessaryResult | None, status: str, spec: ObjectiveSpec,
-                 W_degree: int, Y_degree: int, solver: str = "clarabel",
-                 route: str = "theorem1") -> str:
-    tips = []
-    if necessary is not None and necessary.fails:
-        tips.append("give Σ1 a stabilising feedback (u1 = K x1 + v, which keeps the input "
-                    "count) so that it contracts, or shrink the domain to a region where it does")
-    else:
-        if route == "theorem3":
-            tips.append("route='theorem1' (stage 2 only scales the W, Y of stage 1; the direct "
-                        "program searches W, Y together with the constants), or another rate")
-        if status == "solver_failed":
-            tips.append("numerical trouble: " + _retry_hint(solver) + ", or rescale the states")
-        tips.append(f"raise Y_degree (now {Y_degree}) or W_degree (now {W_degree})")
-        if not spec.weights and not spec.maximize_eta:
-            tips.append("relax the constants: larger gamma, delta, mu or smaller eta (or "
-                        "minimize='gamma' / maximize='eta' to let the program choose)")
-        tips.append("shrink the domain, or change Ed (more driving directions)")
-    return "What to try: " + "; ".join(tips) + "."
 
 
 def _logs_outcome(func):
@@ -246,7 +226,7 @@ def certify(sigma1: System, sigma2: System, domain: Domain | None = None,
         if nec.fails:
             timings["total"] = time.perf_counter() - t0
             text = ("Refused before solving: Theorem 2's necessary condition fails. "
-                    + nec.diagnosis + " " + _suggestions(nec, "infeasible", spec, W_degree,
+                    + nec.diagnosis + " " + suggestions(nec, "infeasible", spec, W_degree,
                                                          Y_degree))
             asked = {"route": route} | ({"theorem3": {"rate": rate}} if rate else {})
             return SimilarityResult("infeasible", method, {}, None, None, {}, diagnosis=text,
@@ -357,7 +337,7 @@ def _independent_check(result: SimilarityResult, solver: str) -> SimilarityResul
         result.status = "solver_failed"
         result.diagnosis = ("The solver reported optimal and the sampled re-check passed, but the "
                             f"independent verifier rejected the certificate: {report.summary()}. "
-                            "The solution is not trusted; " + _retry_hint(solver) + ".")
+                            "The solution is not trusted; " + retry_hint(solver) + ".")
     return result
 
 
@@ -517,7 +497,7 @@ def _finish(res, built: Built, cong: Congruence | None, method, spec, used, sigm
                 f"of size {details.get('lmi_size')}, {spec.describe()}) ended {res.status} "
                 f"({res.solver}: {res.solver_status}). Theorem 2 (necessary condition): "
                 f"{nec.verdict}: {nec.diagnosis} "
-                + _suggestions(nec, status, spec, W_degree, Y_degree, solver, route))
+                + suggestions(nec, status, spec, W_degree, Y_degree, solver, route))
         return SimilarityResult(status, method, {}, None, None, {}, diagnosis=text,
                                 necessary=nec, sos=res, details=details, **base)
     constants = dict(used.fixed)
@@ -542,8 +522,8 @@ def _finish(res, built: Built, cong: Congruence | None, method, spec, used, sigm
     if cong is not None:
         W = cong.recover_W(W)
         Y = cong.recover_Y(Y) if Y is not None else None
-    W = _without_noise(W)
-    Y = _without_noise(Y) if Y is not None else None
+    W = without_noise(W)
+    Y = without_noise(Y) if Y is not None else None
     if not W.variables:
         eig = np.linalg.eigvalsh(W.coefficients.sum(axis=0))
         details["W_eigenvalues"] = [float(eig[0]), float(eig[-1])]
@@ -576,13 +556,13 @@ def _finish(res, built: Built, cong: Congruence | None, method, spec, used, sigm
     if lmi_eigs and min(lmi_eigs) <= 0:
         text = ("The solver reported optimal, but a constant LMI (vertex) evaluated at the "
                 f"solution has the eigenvalue {min(lmi_eigs):.3g} <= 0: the solution is not "
-                "trusted; " + _retry_hint(solver) + ".")
+                "trusted; " + retry_hint(solver) + ".")
         return SimilarityResult("solver_failed", method, constants, W, Y, variables,
                                 diagnosis=text, check=check, sos=res, details=details, **base)
     if check is not None and not check.passed:
         text = ("The solver reported optimal, but the sampled re-check with the original "
                 f"functions failed: {check.describe()}. The solution is not trusted; "
-                + _retry_hint(solver) + ".")
+                + retry_hint(solver) + ".")
         return SimilarityResult("solver_failed", method, constants, W, Y, variables,
                                 diagnosis=text, check=check, sos=res, details=details, **base)
     identity = None
@@ -594,29 +574,6 @@ def _finish(res, built: Built, cong: Congruence | None, method, spec, used, sigm
     return SimilarityResult("certified", method, constants, W, Y, variables, diagnosis="",
                             check=check, sos=res, details=details, sos_identity=identity,
                             congruence=cong, **base)
-
-
-NOISE = 1e-12
-
-
-def _without_noise(P: PolynomialMatrix) -> PolynomialMatrix:
-    """``P`` with coefficients below NOISE · max|P| set to 0.
-
-    The solver leaves ~1e-13 where equality rows force a coefficient to zero (a monomial the
-    Gram basis cannot produce, e.g. x1² in Y on an unbounded domain).  An exact re-check cannot
-    round such a leftover away, while zeroing it moves M by far less than the margin, and
-    every checker then sees the cleaned W, Y.
-    """
-    C = P.coefficients.copy()
-    scale = float(np.abs(C).max(initial=0.0))
-    C[np.abs(C) <= NOISE * scale] = 0.0
-    return PolynomialMatrix(P.variables, P.exponents, C)
-
-
-def _retry_hint(solver: str) -> str:
-    other = "clarabel" if solver.lower() == "scs" else "scs"
-    return (f"try a larger margin (first-order solvers such as SCS need about 1e-4 or more) or "
-            f"solver={other!r}")
 
 
 def _text(expr) -> str:

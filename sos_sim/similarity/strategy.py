@@ -177,6 +177,17 @@ def _at(spec: ObjectiveSpec, name: str, c: float) -> ObjectiveSpec:
     return ObjectiveSpec(fixed, {}, False)
 
 
+def _narrow(feasible, lo: float, hi: float, rtol: float, more=lambda: True):
+    """Bisect [lo, hi] on log c (lo not feasible, hi feasible) until hi / lo <= 1 + rtol."""
+    while hi / lo > 1 + rtol and more():
+        mid = math.sqrt(lo * hi)
+        if feasible(mid):
+            hi = mid
+        else:
+            lo = mid
+    return lo, hi
+
+
 def bisect(make, spec: ObjectiveSpec, conditioning, solver: str, opts: dict, comp, domain,
            rtol: float = 0.05, max_solves: int = 24):
     """Minimise c (γ, δ or μ; ρ = 1/η when η is maximised) by feasibility solves.
@@ -232,12 +243,8 @@ def bisect(make, spec: ObjectiveSpec, conditioning, solver: str, opts: dict, com
                            "that (M grows with the constant, so the floor value is certified)")
         else:
             lo = c
-    while lo > 0 and hi / lo > 1 + rtol and len(steps) < max_solves:
-        mid = math.sqrt(lo * hi)
-        if feasible(mid):
-            hi = mid
-        else:
-            lo = mid
+    if lo > 0:
+        lo, hi = _narrow(feasible, lo, hi, rtol, lambda: len(steps) < max_solves)
     log["bracket"] = [lo, hi]
     built, res, cong, sp_ = best
     return built, res, cong, sp_, log
@@ -337,12 +344,7 @@ def grid_seeded(make, spec: ObjectiveSpec, solver: str, opts: dict, comp, domain
             lo = c
     if hi is None or lo is None:
         return None
-    while hi / lo > 1 + rtol:
-        mid = math.sqrt(lo * hi)
-        if feasible(mid):
-            hi = mid
-        else:
-            lo = mid
+    lo, hi = _narrow(feasible, lo, hi, rtol)
     log["bracket"] = [lo, hi]
     log["note"] = (f"{log['parameter']} optimised by feasibility solves seeded from the coarse "
                    f"grid's estimate {bound:.6g}: certified at {hi:.6g}, not solved feasible at "

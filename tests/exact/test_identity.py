@@ -10,7 +10,8 @@ from hypothesis import strategies as st
 from sos_sim.certificate import parse_expression
 from sos_sim.exact.identity import IdentityError, check_identity
 from sos_sim.exact.lifting import LiftedRing
-from sos_sim.exact.polynomial import ExactMatrix, ExactPolynomial
+from sos_sim.exact.matrix import ExactMatrix
+from sos_sim.exact.polynomial import ExactPolynomial
 from sos_sim.exact.rational import rational
 
 RING = LiftedRing(["x", "y"], set())

@@ -18,7 +18,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from sos_sim.exact import polynomial as polymod
-from sos_sim.exact.polynomial import ExactMatrix, ExactPolynomial
+from sos_sim.exact.matrix import ExactMatrix
+from sos_sim.exact.polynomial import ExactPolynomial
 
 SETTINGS = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 V = ("x", "y", "s", "c")
